@@ -38,7 +38,6 @@ const DEFAULT_ACCEL_FRACTION: f64 = 0.25;
 /// Default jerk fraction of S-curve references.
 const DEFAULT_JERK_FRACTION: f64 = 0.25;
 
-/// The plant of `spec`.
 /// The plant of `spec`, the Spong arm's robot as `error` makes it.
 pub fn plant(spec: &PlantSpec, error: Option<&ModelErrorSpec>) -> Box<dyn Plant> {
     match spec {
@@ -59,6 +58,7 @@ pub fn plant(spec: &PlantSpec, error: Option<&ModelErrorSpec>) -> Box<dyn Plant>
         PlantSpec::RapierFlexibleLinkArm(arm) => {
             Box::new(RapierFlexibleLinkArm::new(arm).expect("checked when loaded"))
         }
+        PlantSpec::Fmu(fmu) => Box::new(crate::fmu::FmuPlant::start(fmu)),
     }
 }
 

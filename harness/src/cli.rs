@@ -8,6 +8,7 @@
 
 mod bless;
 mod compare;
+mod fmu;
 mod gate;
 mod identify;
 mod list;
@@ -83,6 +84,8 @@ enum Command {
     /// Place a neuroadaptive controller's RBF units from a recorded run
     /// (PCA of the augmented state, seed §2.3) and write them to a file.
     Train(train::Args),
+    /// Export a scenario's plant as an FMU, or time an FMU's steps on a backend.
+    Fmu(fmu::Args),
 }
 
 /// Runs the command line, returning the process's exit code.
@@ -113,6 +116,7 @@ pub fn main() -> ExitCode {
         Command::Merge(args) => merge::run(args),
         Command::Report(args) => report::run(args),
         Command::Train(args) => train::run(args),
+        Command::Fmu(args) => fmu::run(args),
     };
     exit.into()
 }

@@ -9,6 +9,7 @@
 //! - [`runner`]: one scenario end to end; [`cli`]: the `scenario` command;
 //! - [`gate`]: baselines, the regression gate, run comparison, sweeps;
 //! - [`report`]: SVG plots and an HTML page of a run or a sweep;
+//! - [`fmu`]: FMI 2.0 FMUs as plants (fmpy or native), and plants as FMUs;
 //! - [`pyenv`]: the project-local Python environment for Python tools.
 //!
 //! Arrows go one way: `harness → models`.
@@ -17,6 +18,7 @@
 pub mod assemble;
 pub mod cli;
 pub mod cosim;
+pub mod fmu;
 pub mod gate;
 pub mod metrics;
 pub mod pyenv;
@@ -25,3 +27,4 @@ pub mod report;
 pub mod runner;
 pub mod scenario;
 pub mod scoring;
+mod xml;

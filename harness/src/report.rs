@@ -19,7 +19,9 @@ mod svg;
 use std::fmt::Write;
 use std::path::{Path, PathBuf};
 
-pub use svg::{Plot, Series, Style, escape};
+pub use svg::{Plot, Series, Style};
+
+use crate::xml::escape;
 
 use crate::cli::table::number;
 use crate::gate::merge::{PERCENTILES, Report, merge};

@@ -28,9 +28,22 @@ pub fn load(path: &Path) -> Result<Scenario, ScenarioError> {
 /// Parses and checks scenario `source`, read from `file` (named in errors).
 pub fn parse(file: &Path, source: &str) -> Result<Scenario, ScenarioError> {
     let scenario = load::parse(file, source)?;
-    let problems = validate::check(&scenario);
+    located(file, source, validate::check(&scenario))?;
+    Ok(scenario)
+}
+
+/// Parses and checks a document whose `[plant]` table is all that is read
+/// (settle's exported FMUs carry their plant so).
+pub fn parse_plant(file: &Path, source: &str) -> Result<PlantSpec, ScenarioError> {
+    let plant = load::parse_plant(file, source)?;
+    located(file, source, validate::check_plant_alone(&plant))?;
+    Ok(plant)
+}
+
+/// `problems` located in `source`, as an error; none is fine.
+fn located(file: &Path, source: &str, problems: Vec<Problem>) -> Result<(), ScenarioError> {
     if problems.is_empty() {
-        return Ok(scenario);
+        return Ok(());
     }
     let doc = toml::de::DeTable::parse(source).expect("parsed once already");
     let diagnostics = problems

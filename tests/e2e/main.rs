@@ -6,12 +6,14 @@ mod bad_scenarios;
 mod cli;
 mod control;
 mod failures;
+mod fmu;
 mod gate;
 mod planning;
 mod recording;
 mod report;
 mod shaping;
 
+use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
@@ -155,4 +157,17 @@ pub fn python_check(file: &Path, truncated: bool) -> serde_json::Value {
     );
     assert_eq!(output.status.code(), Some(0), "{report:#}\n{err}");
     report
+}
+
+/// Every message payload of a recording, by topic, in order.
+pub fn payloads(file: &Path) -> BTreeMap<String, Vec<(u64, Vec<u8>)>> {
+    let bytes = std::fs::read(file).unwrap();
+    let mut out: BTreeMap<String, Vec<(u64, Vec<u8>)>> = BTreeMap::new();
+    for message in mcap::MessageStream::new(&bytes).unwrap() {
+        let message = message.unwrap();
+        out.entry(message.channel.topic.clone())
+            .or_default()
+            .push((message.log_time, message.data.into_owned()));
+    }
+    out
 }

@@ -1,22 +1,6 @@
 //! The recording, read back by independent readers.
 
-use std::collections::BTreeMap;
-use std::path::Path;
-
-use crate::{BASE, Workdir, assert_exit, python_check};
-
-/// Every message payload of a recording, by topic, in order.
-fn payloads(file: &Path) -> BTreeMap<String, Vec<(u64, Vec<u8>)>> {
-    let bytes = std::fs::read(file).unwrap();
-    let mut out: BTreeMap<String, Vec<(u64, Vec<u8>)>> = BTreeMap::new();
-    for message in mcap::MessageStream::new(&bytes).unwrap() {
-        let message = message.unwrap();
-        out.entry(message.channel.topic.clone())
-            .or_default()
-            .push((message.log_time, message.data.into_owned()));
-    }
-    out
-}
+use crate::{BASE, Workdir, assert_exit, payloads, python_check};
 
 #[test]
 fn every_message_decodes_and_validates_against_its_schema_in_python() {

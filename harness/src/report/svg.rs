@@ -4,6 +4,8 @@
 
 use std::fmt::Write;
 
+use crate::xml::escape;
+
 /// How a series is drawn.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Style {
@@ -284,13 +286,6 @@ fn tick_label(v: f64) -> String {
     }
 }
 
-/// `text` with XML's special characters escaped.
-pub fn escape(text: &str) -> String {
-    text.replace('&', "&amp;")
-        .replace('<', "&lt;")
-        .replace('>', "&gt;")
-        .replace('"', "&quot;")
-}
 
 #[cfg(test)]
 mod tests {

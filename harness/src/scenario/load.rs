@@ -38,6 +38,7 @@ impl Kinded for PlantSpec {
         "flexible_joint_arm",
         "rapier.flexible_joint_arm",
         "rapier.flexible_link_arm",
+        "fmu",
     ];
     fn from_kind(kind: &str, table: ValueDeserializer<'_>) -> Result<Self, toml::de::Error> {
         match kind {
@@ -51,6 +52,7 @@ impl Kinded for PlantSpec {
             "rapier.flexible_link_arm" => {
                 Deserialize::deserialize(table).map(PlantSpec::RapierFlexibleLinkArm)
             }
+            "fmu" => Deserialize::deserialize(table).map(PlantSpec::Fmu),
             _ => unreachable!("kind checked against KINDS"),
         }
     }
@@ -97,8 +99,15 @@ pub(super) fn parse(file: &Path, source: &str) -> Result<Scenario, ScenarioError
 
     let mut doc = DeTable::parse(source).map_err(from_toml)?;
     let whole = doc.span();
-    let plant =
+    let mut plant =
         take_kinded::<PlantSpec>(doc.get_mut(), whole.clone()).map_err(|e| e.into_error(&fail))?;
+    // An FMU (or the scenario exported as one) is named relative to the
+    // scenario file.
+    if let (PlantSpec::Fmu(fmu), Some(dir)) = (&mut plant, file.parent()) {
+        for path in [&mut fmu.file, &mut fmu.export].into_iter().flatten() {
+            *path = dir.join(&*path);
+        }
+    }
     let mut controller =
         take_kinded::<ControllerSpec>(doc.get_mut(), whole).map_err(|e| e.into_error(&fail))?;
     // A network file is named relative to the scenario file.
@@ -130,6 +139,26 @@ pub(super) fn parse(file: &Path, source: &str) -> Result<Scenario, ScenarioError
     };
     scenario.reference.planned = scenario.arm_plan();
     Ok(scenario)
+}
+
+/// Parses a document holding a `[plant]` table (read from `file`, for the
+/// messages), without validating values: what settle's exported FMUs read
+/// from their resources.
+pub(super) fn parse_plant(file: &Path, source: &str) -> Result<PlantSpec, ScenarioError> {
+    let fail = |span: Range<usize>, message: String, allowed: Option<String>| {
+        ScenarioError::Invalid(vec![Diagnostic::at(
+            file,
+            source,
+            span,
+            "plant".into(),
+            message,
+            allowed,
+        )])
+    };
+    let mut doc = DeTable::parse(source)
+        .map_err(|e| fail(e.span().unwrap_or(0..0), e.message().to_string(), None))?;
+    let whole = doc.span();
+    take_kinded::<PlantSpec>(doc.get_mut(), whole).map_err(|e| e.into_error(&fail))
 }
 
 /// An error found while taking a kinded section out of the document.

@@ -132,6 +132,69 @@ pub enum PlantSpec {
     /// A planar arm of flexible (lumped Euler–Bernoulli) links on rapier3d.
     #[serde(rename = "rapier.flexible_link_arm")]
     RapierFlexibleLinkArm(models::plant::rapier::FlexibleLinkArmParams),
+    /// An FMI 2.0 co-simulation FMU, its variables mapped to ports.
+    Fmu(FmuPlantSpec),
+}
+
+/// `[plant] kind = "fmu"`: an FMU as the plant.
+///
+/// The FMU is either a file or settle's own export of another scenario's
+/// plant, made before the run. `inputs` maps each input port the
+/// controller's command is laid into (`tau`) to the FMU's Real inputs, one
+/// per element; `outputs` maps each measured port (`q`, `theta`, …) to
+/// the FMU's Real outputs; `start` sets parameters and start values by name.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct FmuPlantSpec {
+    /// The FMU file (relative paths are from the scenario file).
+    pub file: Option<std::path::PathBuf>,
+    /// A scenario whose plant settle exports as the FMU (relative paths
+    /// are from the scenario file).
+    pub export: Option<std::path::PathBuf>,
+    /// Who runs the FMU.
+    pub backend: FmuBackend,
+    /// fmpy backend: the Python interpreter (default `$SETTLE_PYTHON`, or
+    /// the project's own `.venv`, made on first use).
+    pub python: Option<std::path::PathBuf>,
+    /// fmpy backend: how long one step may take before the worker is
+    /// stopped and the run fails (s).
+    #[serde(default = "default_step_timeout_s")]
+    pub step_timeout_s: f64,
+    /// Input port → the FMU's Real inputs, one per element.
+    pub inputs: BTreeMap<String, Vec<String>>,
+    /// Output port → the FMU's Real outputs, one per element.
+    pub outputs: BTreeMap<String, Vec<String>>,
+    /// Parameters and start values by variable name.
+    #[serde(default)]
+    pub start: BTreeMap<String, StartValue>,
+}
+
+/// Who runs an FMU.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum FmuBackend {
+    /// A Python worker process running fmpy.
+    Fmpy,
+    /// The binary loaded into the harness.
+    Native,
+}
+
+/// A start value as written in the scenario.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(untagged)]
+pub enum StartValue {
+    /// `true` / `false`.
+    Boolean(bool),
+    /// An integer (also accepted for Real variables).
+    Integer(i64),
+    /// A number.
+    Real(f64),
+    /// A string.
+    String(String),
+}
+
+fn default_step_timeout_s() -> f64 {
+    10.0
 }
 
 /// `[plant] kind = "rapier.flexible_joint_arm"`.
@@ -178,7 +241,9 @@ impl PlantSpec {
         match self {
             PlantSpec::FlexibleJointArm(arm) => Some(arm.clone()),
             PlantSpec::RapierFlexibleJointArm(arm) => Some(arm.arm()),
-            PlantSpec::FlexibleJoint(_) | PlantSpec::RapierFlexibleLinkArm(_) => None,
+            PlantSpec::FlexibleJoint(_)
+            | PlantSpec::RapierFlexibleLinkArm(_)
+            | PlantSpec::Fmu(_) => None,
         }
     }
 }

@@ -87,7 +87,15 @@ pub fn plant_joints(plant: &PlantSpec) -> usize {
         PlantSpec::FlexibleJointArm(arm) => arm.robot.robot().dof(),
         PlantSpec::RapierFlexibleJointArm(arm) => arm.robot.robot().dof(),
         PlantSpec::RapierFlexibleLinkArm(arm) => arm.links.len(),
+        PlantSpec::Fmu(fmu) => fmu.inputs.values().map(Vec::len).sum(),
     }
+}
+
+/// Every problem with the values of a `[plant]` read alone.
+pub(super) fn check_plant_alone(plant: &PlantSpec) -> Vec<Problem> {
+    let mut c = Checks::default();
+    check_plant(&mut c, plant);
+    c.0
 }
 
 /// Every problem with the values of `scenario`.
@@ -100,6 +108,9 @@ pub fn check(scenario: &Scenario) -> Vec<Problem> {
     check_model_error(&mut c, scenario, joints);
     if c.0.is_empty() {
         check_controller_model(&mut c, scenario);
+    }
+    if c.0.is_empty() {
+        check_fmu_measurements(&mut c, scenario, joints);
         check_rapier_substeps(&mut c, scenario);
     }
     check_reference(&mut c, scenario, joints);
@@ -178,6 +189,11 @@ fn check_plant(c: &mut Checks, plant: &PlantSpec) {
         }
         PlantSpec::RapierFlexibleJointArm(arm) => arm.params().validate(),
         PlantSpec::RapierFlexibleLinkArm(arm) => arm.validate(),
+        PlantSpec::Fmu(fmu) => {
+            c.positive("plant.step_timeout_s", fmu.step_timeout_s);
+            c.0.extend(crate::fmu::check_spec(fmu));
+            Ok(())
+        }
     };
     if let Err(e) = result {
         // The model names its initial angles `initial_q`; the file, `initial_q_rad`.
@@ -191,6 +207,30 @@ fn check_plant(c: &mut Checks, plant: &PlantSpec) {
             format!("{} is not allowed", e.value),
             e.allowed.trim_start_matches("must be "),
         );
+    }
+}
+
+/// An FMU plant maps every port the controller measures, one variable per
+/// joint.
+fn check_fmu_measurements(c: &mut Checks, s: &Scenario, joints: usize) {
+    let PlantSpec::Fmu(fmu) = &s.plant else {
+        return;
+    };
+    let controller = crate::assemble::controller(s);
+    for port in controller.required_measurements() {
+        match fmu.outputs.get(*port) {
+            Some(vars) if vars.len() == joints => {}
+            Some(vars) => c.fail(
+                format!("plant.outputs.{port}"),
+                format!("{} variables for {joints} joint(s)", vars.len()),
+                format!("one FMU output per joint ({joints})"),
+            ),
+            None => c.fail(
+                "plant.outputs",
+                format!("no `{port}`, which the controller measures"),
+                format!("`{port} = [\"<FMU output>\", …]`, one per joint"),
+            ),
+        }
     }
 }
 

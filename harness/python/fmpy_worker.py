@@ -1,0 +1,446 @@
+#!/usr/bin/env python3
+"""settle's fmpy worker: runs one FMI 2.0 co-simulation FMU for the harness.
+
+The Rust harness starts it as `python -u harness/python/fmpy_worker.py` with
+stdin and stdout as pipes (stderr goes to a log file) and drives it in
+lock-step with its master clock.
+
+Protocol
+--------
+
+Frames in both directions: a u32 little-endian payload length, then the payload. A payload is a 1-byte ASCII tag and a body. All floats are f64 little-endian, packed back to back.
+
+Worker → harness, sent once right after start: `R` + UTF-8 JSON `{"python": "3.11.7", "fmpy": "0.3.32"}` (ready). If `import fmpy` fails it sends `E` + a message saying fmpy is not installed in <sys.executable> and how to fix it, then exits 1.
+
+Harness → worker:
+- `I` (init) + UTF-8 JSON: `{"fmu": "/abs/path/x.fmu", "instance": "settle", "start_time_s": 0.0, "real": [[vr, value], ...], "integer": [[vr, value], ...], "boolean": [[vr, true], ...], "string": [[vr, "s"], ...], "inputs": [vr, ...], "outputs": [vr, ...]}` — parameters/start values by type, then the value references of the Real inputs and Real outputs that each step exchanges, in order. The worker: reads the model description (fmpy.read_model_description), extracts the FMU to a temporary folder (fmpy.extract), constructs fmpy.fmi2.FMU2Slave, instantiate(), setupExperiment(startTime=start_time_s), enterInitializationMode(), sets the start values/parameters with setReal/setInteger/setBoolean/setString, exitInitializationMode(), then gets the outputs. Reply: `V` + n_out f64 (the outputs at the start time), or `E` + message.
+- `S` (step) + f64 t, f64 h, then n_in f64 input values. The worker sets the inputs, calls doStep(t, h), gets the outputs. Reply `V` + n_out f64, or `E` + a message that names the failing call (e.g. `fmi2DoStep at t = 0.25 s returned fmi2Error`) plus any FMU log messages captured since the last step.
+- `Q` (quit): terminate() and freeInstance() if instantiated, remove the extracted folder, reply `O` (empty body), exit 0. On EOF on stdin: same cleanup, exit 0.
+After an `E` the worker stays alive and answers further frames (the harness will send `Q`).
+
+Notes
+-----
+
+- The protocol stream is never written by anything else: at start the worker
+  keeps a duplicate of fd 1 for the protocol and points fd 1 at stderr, so
+  prints from Python, fmpy or the FMU's C code land in the log.
+- FMI 2.0's rules for failed instances decide the cleanup on `Q`/EOF:
+  after a call returned fmi2Error the instance only gets fmi2FreeInstance
+  (no fmi2Terminate); after fmi2Fatal it gets no call at all (its memory may
+  be corrupt). The extracted folder is removed either way; it is not when
+  the worker is killed (a hung or crashed FMU), so give the worker a TMPDIR
+  of its own and remove that afterwards.
+- The step path allocates nothing it can avoid: frames are read into a
+  preallocated buffer laid out so that the floats of a step frame are
+  8-byte aligned, the inputs and outputs are ctypes arrays over the request
+  and reply buffers, and fmpy's low-level `fmi2SetReal` / `fmi2DoStep` /
+  `fmi2GetReal` are called directly (they raise fmpy's FMICallException
+  for any status above fmi2Warning).
+- The FMU's log messages are collected (and echoed to stderr); an `E` reply
+  carries the ones logged since the current request began. The FMU is
+  instantiated with loggingOn = fmi2True: some FMUs (pythonfmu's, for one)
+  log nothing at all otherwise, not even the exception that failed a step.
+- After a step call failed (fmi2Discard or worse), further steps are
+  refused with `E`: FMI 2.0 allows no plain next step then.
+- Keep the harness's driving thread and the worker on one CPU (e.g.
+  sched_setaffinity on both): in lock-step only one of them runs at a time,
+  and a message that has to wake the other CPU costs tens of microseconds
+  on some virtual machines, several times the whole step.
+"""
+
+import os
+import sys
+
+# Before anything can print: keep the real stdout for the protocol and send
+# fd 1 (Python's sys.stdout and any C code's printf) to stderr.
+PROTOCOL_OUT = os.dup(1)
+os.dup2(2, 1)
+
+import ctypes  # noqa: E402
+import io  # noqa: E402
+import json  # noqa: E402
+import platform  # noqa: E402
+import shutil  # noqa: E402
+import struct  # noqa: E402
+import traceback  # noqa: E402
+from pathlib import Path  # noqa: E402
+
+HEADER = struct.Struct("<IB")  # payload length, tag
+LENGTH = struct.Struct("<I")
+HEADER_AT = 3  # frames are placed so that the body starts at byte 8 (aligned)
+BODY_AT = HEADER_AT + HEADER.size
+READ_AHEAD = 4096  # bytes read beyond the frame: a small frame takes one read
+STATUS_NAMES = ["fmi2OK", "fmi2Warning", "fmi2Discard", "fmi2Error", "fmi2Fatal", "fmi2Pending"]
+FMI2_ERROR = 3
+FMI2_FATAL = 4
+REQUIREMENTS = Path(__file__).resolve().parent / "requirements.txt"
+
+
+def status_name(status: int) -> str:
+    return STATUS_NAMES[status] if 0 <= status < len(STATUS_NAMES) else f"status {status}"
+
+
+class ProtocolError(Exception):
+    """A frame the harness should not have sent."""
+
+
+class Channel:
+    """Framed reads from fd 0 and writes to the protocol fd, without Python's
+    text or buffered I/O.
+
+    Frames are read into one buffer with the frame's header at byte
+    `HEADER_AT`, so the body of every frame starts at byte `BODY_AT` (8): a
+    step frame's floats are aligned and ctypes arrays view them in place.
+    A read asks for up to `READ_AHEAD` bytes beyond what the current frame
+    needs, so a small frame arrives in one read; as the harness works in
+    lock-step, nothing else is there, and whatever is (at most `READ_AHEAD`
+    bytes) is moved to the front for the next frame. A frame too large for
+    the buffer (a big init) is read into a bytearray of its own, as the
+    buffer cannot grow once ctypes arrays view it.
+    """
+
+    def __init__(self, capacity: int = 1 << 16):
+        self._in = io.FileIO(0, "rb", closefd=False)
+        self.buffer = bytearray(capacity)
+        self._view = memoryview(self.buffer)
+        self._end = HEADER_AT  # bytes [HEADER_AT, _end) hold received data
+        self._consumed = HEADER_AT  # end of the current frame in the buffer
+        self._large_body = None
+
+    def read_frame(self):
+        """The next frame's (tag, body length), or None at the end of input
+        (also in the middle of a frame). The tag of an empty payload is -1."""
+        if not self._fill(HEADER_AT + LENGTH.size):
+            return None
+        (length,) = LENGTH.unpack_from(self.buffer, HEADER_AT)
+        frame_end = HEADER_AT + LENGTH.size + length
+        if length == 0:
+            self._consumed = frame_end
+            return -1, 0
+        if frame_end > len(self.buffer):
+            return self._read_large_frame(length)
+        if not self._fill(frame_end):
+            return None
+        self._consumed = frame_end
+        return self.buffer[BODY_AT - 1], length - 1
+
+    def body(self, length: int) -> bytes:
+        """The body of the current frame."""
+        if self._large_body is not None:
+            return bytes(self._large_body)
+        return bytes(self._view[BODY_AT:BODY_AT + length])
+
+    def next_frame(self) -> None:
+        """Drop the frame just handled (call before reading the next one)."""
+        self._large_body = None
+        rest = self._end - self._consumed
+        if rest:
+            self.buffer[HEADER_AT:HEADER_AT + rest] = self.buffer[self._consumed:self._end]
+        self._end = HEADER_AT + rest
+
+    def _fill(self, upto: int) -> bool:
+        while self._end < upto:
+            n = self._in.readinto(self._view[self._end:upto + READ_AHEAD])
+            if not n:
+                return False
+            self._end += n
+        return True
+
+    def _read_large_frame(self, length: int):
+        if not self._fill(BODY_AT):
+            return None
+        tag = self.buffer[BODY_AT - 1]
+        body = bytearray(length - 1)
+        have = self._end - BODY_AT  # all received so far is this frame's
+        body[:have] = self._view[BODY_AT:self._end]
+        view = memoryview(body)
+        while have < len(body):
+            n = self._in.readinto(view[have:])
+            if not n:
+                return None
+            have += n
+        self._end = self._consumed = HEADER_AT
+        self._large_body = body
+        return tag, length - 1
+
+
+def write_all(data) -> None:
+    """Write all of `data` (bytes or a memoryview) to the protocol fd, in one
+    write unless the pipe takes less."""
+    written = os.write(PROTOCOL_OUT, data)
+    if written < len(data):
+        view = memoryview(data)[written:]
+        while view:
+            view = view[os.write(PROTOCOL_OUT, view):]
+
+
+def send(tag: bytes, body: bytes = b"") -> None:
+    write_all(LENGTH.pack(1 + len(body)) + tag + body)
+
+
+def send_error(message: str) -> None:
+    sys.stderr.write(f"fmpy_worker: error reply: {message}\n")
+    send(b"E", message.encode("utf-8", "replace"))
+
+
+class FmuCallError(Exception):
+    """An FMI call that returned a status above fmi2Warning."""
+
+    def __init__(self, function: str, status: int, where: str = ""):
+        super().__init__(f"{function}{where} returned {status_name(status)}")
+
+
+class Plant:
+    """One instantiated FMU and the preallocated arrays of its step."""
+
+    def __init__(self, fmpy, channel: Channel):
+        self._fmpy = fmpy
+        self._channel = channel
+        self.log = []  # FMU log messages since the current request began
+        self.fmu = None
+        self.unzip_dir = None
+        self.worst_status = 0  # the worst status an FMI call returned
+        self.step_body_len = None  # set once an init has succeeded
+        self.failure = None  # the failed step call, after which no step may follow
+        self._logger = fmpy.fmi2.fmi2CallbackLoggerTYPE(self._log_message)
+        self._callbacks = self._make_callbacks()
+
+    # --- FMU log messages ---------------------------------------------------
+
+    def _make_callbacks(self):
+        """FMI callbacks whose logger collects into `self.log`; fmpy's native
+        proxy formats the variadic message before it reaches Python."""
+        from fmpy import calloc, free
+        from fmpy.fmi2 import (fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE,
+                               fmi2CallbackFunctions)
+        from fmpy.logging import addLoggerProxy
+
+        callbacks = fmi2CallbackFunctions()
+        callbacks.logger = self._logger
+        callbacks.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
+        callbacks.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
+        addLoggerProxy(ctypes.byref(callbacks))
+        return callbacks
+
+    def _log_message(self, _env, instance, status, category, message):
+        text = f"[{status_name(status)}] {_text(instance)}"
+        if category:
+            text += f" ({_text(category)})"
+        text += f": {_text(message)}"
+        self.log.append(text)
+        sys.stderr.write(f"fmu log: {text}\n")
+
+    def describe(self, error: BaseException) -> str:
+        """The reply text for an error: the failure and the FMU's log."""
+        if isinstance(error, (FmuCallError, ProtocolError)):
+            text = str(error)
+        else:
+            text = f"{type(error).__name__}: {error}"
+        if self.log:
+            text += "\nFMU log:" + "".join(
+                "\n  " + message.replace("\n", "\n    ") for message in self.log)
+        return text
+
+    # --- init -----------------------------------------------------------------
+
+    def init(self, request: dict) -> None:
+        """Handle an `I` frame: load, instantiate and initialize the FMU and
+        reply with the outputs at the start time."""
+        if self.unzip_dir is not None:
+            raise ProtocolError("init: this worker has loaded its FMU already (one init per worker)")
+        fmpy = self._fmpy
+        md = fmpy.read_model_description(request["fmu"])
+        if md.coSimulation is None:
+            raise ProtocolError(f"init: {request['fmu']} is not a co-simulation FMU")
+        reals = {v.valueReference for v in md.modelVariables if v.type == "Real"}
+        for kind in ("inputs", "outputs"):
+            for vr in request[kind]:
+                if vr not in reals:
+                    raise ProtocolError(f"init: {kind}: no Real variable has valueReference {vr}")
+
+        self.unzip_dir = fmpy.extract(request["fmu"])
+        self.fmu = fmpy.fmi2.FMU2Slave(
+            guid=md.guid, unzipDirectory=self.unzip_dir,
+            modelIdentifier=md.coSimulation.modelIdentifier,
+            instanceName=request.get("instance", "settle"))
+        self._call(self.fmu.instantiate, callbacks=self._callbacks, loggingOn=True)
+        self._call(self.fmu.setupExperiment, startTime=float(request.get("start_time_s", 0.0)))
+        self._call(self.fmu.enterInitializationMode)
+        for kind, setter in (("real", self.fmu.setReal), ("integer", self.fmu.setInteger),
+                             ("boolean", self.fmu.setBoolean), ("string", self.fmu.setString)):
+            pairs = request.get(kind, [])
+            if pairs:
+                self._call(setter, [vr for vr, _ in pairs], [value for _, value in pairs])
+        self._call(self.fmu.exitInitializationMode)
+        self._prepare_step(request["inputs"], request["outputs"])
+        self._call(self.fmu.fmi2GetReal, self.fmu.component, self.out_vrs, self.n_out,
+                   self.out_values)
+        self.step_body_len = 8 * (2 + self.n_in)
+        write_all(self.reply_frame)
+
+    def _call(self, function, *args, **kwargs):
+        """Call an fmpy function, turning fmpy's FMICallException into an
+        FmuCallError and remembering the worst status seen."""
+        try:
+            return function(*args, **kwargs)
+        except self._fmpy.fmi1.FMICallException as e:
+            self.worst_status = max(self.worst_status, e.status)
+            raise FmuCallError(e.function, e.status) from e
+
+    def _prepare_step(self, inputs: list, outputs: list) -> None:
+        """The step's ctypes arrays: t, h and the inputs view the request
+        buffer, the outputs view a preallocated reply frame."""
+        from fmpy.fmi2 import fmi2Real, fmi2ValueReference
+
+        buffer = self._channel.buffer
+        self.n_in, self.n_out = len(inputs), len(outputs)
+        if BODY_AT + 8 * (2 + self.n_in) > len(buffer):
+            raise ProtocolError(f"init: a step frame with {self.n_in} inputs does not fit "
+                                f"the {len(buffer)}-byte frame buffer")
+        self.time_and_step = (fmi2Real * 2).from_buffer(buffer, BODY_AT)
+        self.in_values = (fmi2Real * self.n_in).from_buffer(buffer, BODY_AT + 16)
+        self.in_vrs = (fmi2ValueReference * self.n_in)(*inputs)
+        self.out_vrs = (fmi2ValueReference * self.n_out)(*outputs)
+        self.reply = bytearray(BODY_AT + 8 * self.n_out)
+        HEADER.pack_into(self.reply, HEADER_AT, 1 + 8 * self.n_out, ord("V"))
+        self.out_values = (fmi2Real * self.n_out).from_buffer(self.reply, BODY_AT)
+        self.reply_frame = memoryview(self.reply)[HEADER_AT:]
+
+    # --- step -------------------------------------------------------------------
+
+    def step(self, body_length: int) -> None:
+        """Handle an `S` frame (its body is in the channel's buffer)."""
+        if body_length != self.step_body_len:
+            raise ProtocolError(self._step_problem(body_length))
+        fmu = self.fmu
+        component = fmu.component
+        t = self.time_and_step[0]
+        try:
+            fmu.fmi2SetReal(component, self.in_vrs, self.n_in, self.in_values)
+            fmu.fmi2DoStep(component, t, self.time_and_step[1], 1)
+            fmu.fmi2GetReal(component, self.out_vrs, self.n_out, self.out_values)
+        except self._fmpy.fmi1.FMICallException as e:
+            self.worst_status = max(self.worst_status, e.status)
+            self.step_body_len = None  # FMI allows no further steps
+            self.failure = FmuCallError(e.function, e.status, f" at t = {t:.12g} s")
+            raise self.failure from e
+        write_all(self.reply_frame)
+
+    def _step_problem(self, body_length: int) -> str:
+        if self.failure is not None:
+            return f"step: the FMU cannot step any more: {self.failure}"
+        if self.step_body_len is None:
+            return "step: no initialized FMU (the init failed or was not sent)"
+        return (f"step: body of {body_length} bytes, expected {self.step_body_len} "
+                f"(t, h and {self.n_in} inputs)")
+
+    # --- quit ---------------------------------------------------------------------
+
+    def close(self) -> None:
+        """Terminate and free the instance as far as FMI allows after the
+        statuses seen, then remove the extracted folder."""
+        fmu, self.fmu = self.fmu, None
+        self.step_body_len = None
+        try:
+            if fmu is not None and fmu.component is not None:
+                if self.worst_status < FMI2_ERROR:
+                    self._terminate(fmu)
+                if self.worst_status < FMI2_FATAL:
+                    fmu.freeInstance()
+        finally:
+            if self.unzip_dir is not None:
+                shutil.rmtree(self.unzip_dir, ignore_errors=True)
+                self.unzip_dir = None
+
+    def _terminate(self, fmu) -> None:
+        try:
+            self._call(fmu.terminate)
+        except FmuCallError as e:
+            sys.stderr.write(f"fmpy_worker: {self.describe(e)}\n")
+
+
+def _text(value) -> str:
+    return value.decode("utf-8", "replace") if isinstance(value, bytes) else str(value or "")
+
+
+def import_fmpy():
+    """fmpy, or None after telling the harness that it is missing."""
+    try:
+        import fmpy
+        import fmpy.fmi1
+        import fmpy.fmi2
+        import fmpy.logging  # noqa: F401  (the native logger proxy)
+    except ImportError as e:
+        fix = f"{sys.executable} -m pip install -r {REQUIREMENTS}"
+        if os.environ.get("SETTLE_PYTHON"):
+            fix += " (or unset SETTLE_PYTHON, which names this interpreter, to use settle's own .venv)"
+        send_error(f"fmpy is not installed in {sys.executable} ({type(e).__name__}: {e}). "
+                   f"Install the harness's Python packages into that interpreter: {fix}")
+        return None
+    return fmpy
+
+
+def serve(fmpy, channel: Channel) -> None:
+    """Answer frames until `Q` or the end of input."""
+    plant = Plant(fmpy, channel)
+    read_frame, next_frame, step, log = channel.read_frame, channel.next_frame, plant.step, plant.log
+    try:
+        while True:
+            frame = read_frame()
+            if frame is None:
+                sys.stderr.write("fmpy_worker: end of input, quitting\n")
+                return
+            tag, length = frame
+            if log:
+                log.clear()
+            if tag == 0x53:  # "S", the frequent one first
+                try:
+                    step(length)
+                except Exception as e:
+                    report(plant, e)
+            elif tag == 0x49:  # "I"
+                try:
+                    plant.init(json.loads(channel.body(length)))
+                except Exception as e:
+                    report(plant, e)
+            elif tag == 0x51:  # "Q"
+                close_quietly(plant)
+                send(b"O")
+                return
+            elif tag == -1:
+                report(plant, ProtocolError("empty payload (a frame needs at least its tag)"))
+            else:
+                report(plant, ProtocolError(f"unknown frame tag {bytes([tag])!r}"))
+            next_frame()
+    finally:
+        close_quietly(plant)
+
+
+def report(plant: Plant, error: Exception) -> None:
+    """Reply `E` for an error (with the traceback in the log unless it is an
+    FMI status or a protocol error, which say all there is)."""
+    if not isinstance(error, (FmuCallError, ProtocolError)):
+        traceback.print_exc()
+    send_error(plant.describe(error))
+
+
+def close_quietly(plant: Plant) -> None:
+    try:
+        plant.close()
+    except Exception as e:
+        traceback.print_exc()
+        sys.stderr.write(f"fmpy_worker: cleanup failed: {plant.describe(e)}\n")
+
+
+def main() -> int:
+    fmpy = import_fmpy()
+    if fmpy is None:
+        return 1
+    send(b"R", json.dumps({"python": platform.python_version(),
+                           "fmpy": fmpy.__version__}).encode("utf-8"))
+    serve(fmpy, Channel())
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

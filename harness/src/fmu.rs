@@ -1,0 +1,181 @@
+//! FMI 2.0 co-simulation FMUs as plants, and settle's plants as FMUs.
+//!
+//! - [`description`]: `modelDescription.xml`, read with limits;
+//! - [`archive`]: the zip, unpacked with path checks;
+//! - [`mapping`]: a scenario's variable mapping checked against the FMU;
+//! - [`native`] and [`worker`]: the two [`Backend`]s, the binary loaded
+//!   in-process and fmpy in a Python worker process;
+//! - [`plant`]: the [`models::Plant`] over a backend;
+//! - [`export`]: settle's own plants packaged as FMUs (the binary is the
+//!   `settle-fmu` crate, `models/fmu`);
+//! - [`fmi2`]: the C interface both sides speak.
+//!
+//! Both backends run the same FMU through the same calls — instantiate,
+//! setup experiment, initialization mode with the start values, then per
+//! communication step set inputs, `fmi2DoStep`, get outputs — so that the
+//! same FMU gives the same trajectory on either.
+
+mod affinity;
+pub mod archive;
+pub mod description;
+pub mod export;
+pub mod fmi2;
+pub mod mapping;
+pub mod native;
+pub mod plant;
+pub mod worker;
+
+use std::path::{Path, PathBuf};
+use std::time::Duration;
+
+pub use mapping::check_spec;
+pub use plant::FmuPlant;
+
+use crate::scenario::FmuBackend;
+
+/// Why an FMU cannot be used.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum FmuError {
+    /// The archive is not a usable zip.
+    #[error("{}: {reason}", file.display())]
+    Archive {
+        /// The FMU.
+        file: PathBuf,
+        /// What is wrong.
+        reason: String,
+    },
+    /// Its model description is not usable.
+    #[error("{}: {source}", file.display())]
+    Description {
+        /// The FMU.
+        file: PathBuf,
+        /// What is wrong.
+        source: description::DescriptionError,
+    },
+    /// There is no binary for this platform.
+    #[error(
+        "{}: no binary for this platform: {expected} is missing (the FMU has binaries for: {})",
+        file.display(),
+        if platforms.is_empty() { "none".to_string() } else { platforms.join(", ") }
+    )]
+    MissingBinary {
+        /// The FMU.
+        file: PathBuf,
+        /// The path in the archive that would be loaded.
+        expected: String,
+        /// The platform folders the archive has.
+        platforms: Vec<String>,
+    },
+    /// A PythonFMU FMU asked of the native backend.
+    #[error(
+        "{}: made by {tool}, whose binary runs the model in the host process's Python \
+         interpreter, which the native backend does not have: use backend = \"fmpy\"",
+        file.display()
+    )]
+    NeedsPythonHost {
+        /// The FMU.
+        file: PathBuf,
+        /// Its `generationTool`.
+        tool: String,
+    },
+    /// The binary could not be loaded or lacks a function.
+    #[error("{}: {reason}", file.display())]
+    Load {
+        /// The FMU.
+        file: PathBuf,
+        /// What failed.
+        reason: String,
+    },
+    /// A call into the FMU failed while starting it.
+    #[error("{}: {reason}", file.display())]
+    Call {
+        /// The FMU.
+        file: PathBuf,
+        /// Which call, its status and what the FMU logged.
+        reason: String,
+    },
+    /// The fmpy worker failed while starting it.
+    #[error("{}: {reason}", file.display())]
+    Worker {
+        /// The FMU.
+        file: PathBuf,
+        /// What failed.
+        reason: String,
+    },
+}
+
+/// A parameter or start value, typed as its variable.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Value {
+    /// `fmi2Real`.
+    Real(f64),
+    /// `fmi2Integer` (and enumerations).
+    Integer(i32),
+    /// `fmi2Boolean`.
+    Boolean(bool),
+    /// `fmi2String`.
+    String(String),
+}
+
+/// What a backend needs to start an FMU.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Setup {
+    /// The FMU file.
+    pub fmu: PathBuf,
+    /// The instance name.
+    pub instance: String,
+    /// The experiment's start time (s).
+    pub start_time_s: f64,
+    /// Parameters and start values by value reference, set in
+    /// initialization mode.
+    pub values: Vec<(u32, Value)>,
+    /// The Real inputs set before every step, in order.
+    pub inputs: Vec<u32>,
+    /// The Real outputs got after every step, in order.
+    pub outputs: Vec<u32>,
+}
+
+/// An initialized FMU that takes communication steps.
+pub trait Backend: Send {
+    /// Sets `inputs`, steps from `t_s` by `h_s` and writes the outputs at
+    /// `t_s + h_s` into `outputs`; an error names the failing call.
+    fn step(
+        &mut self,
+        t_s: f64,
+        h_s: f64,
+        inputs: &[f64],
+        outputs: &mut [f64],
+    ) -> Result<(), String>;
+}
+
+/// Starts the FMU of `setup` on `backend`, returning it with its outputs
+/// at the start time. The fmpy worker runs on `python` if given, else on
+/// `$SETTLE_PYTHON`, else on the project's `.venv` (built on first use,
+/// saying so); each of its steps may take `step_timeout`.
+///
+/// # Errors
+///
+/// What stopped the FMU from starting, as text for a run's failure.
+pub fn start(
+    backend: FmuBackend,
+    setup: &Setup,
+    python: Option<&Path>,
+    step_timeout: Duration,
+) -> Result<(Box<dyn Backend>, Vec<f64>), String> {
+    match backend {
+        FmuBackend::Native => {
+            let (native, initial) = native::Native::start(setup).map_err(|e| e.to_string())?;
+            Ok((Box::new(native), initial))
+        }
+        FmuBackend::Fmpy => {
+            archive::check(&setup.fmu).map_err(|e| e.to_string())?;
+            let python = match python {
+                Some(python) => python.to_path_buf(),
+                None => crate::pyenv::python(&worker::project_root()).map_err(|e| e.to_string())?,
+            };
+            let (worker, initial) =
+                worker::Worker::start(&python, setup, step_timeout).map_err(|e| e.to_string())?;
+            Ok((Box::new(worker), initial))
+        }
+    }
+}

@@ -1,0 +1,345 @@
+//! The FMU archive: a zip read as untrusted input.
+//!
+//! Every entry's path must stay inside the folder it is unpacked into: an
+//! absolute path, a `..` component or a symbolic link is refused before
+//! anything is written (no zip-slip). Entry count and total size are
+//! bounded, so a zip bomb stops at [`MAX_UNPACKED_BYTES`].
+
+use std::fs;
+use std::io::{self, Read};
+use std::path::{Path, PathBuf};
+
+use super::FmuError;
+use super::description::{MAX_XML_BYTES, ModelDescription};
+
+/// Largest number of entries in an FMU.
+pub const MAX_ENTRIES: usize = 10_000;
+/// Largest total size of an unpacked FMU (bytes).
+pub const MAX_UNPACKED_BYTES: u64 = 1 << 30;
+/// The binaries folder of this platform (FMI 2.0 §2.3).
+pub const PLATFORM: &str = "linux64";
+
+/// An FMU unpacked into a temporary folder, removed on drop.
+#[derive(Debug)]
+pub struct Unpacked {
+    dir: tempfile::TempDir,
+    /// Its model description.
+    pub description: ModelDescription,
+}
+
+impl Unpacked {
+    /// The unpacked folder.
+    pub fn root(&self) -> &Path {
+        self.dir.path()
+    }
+
+    /// `binaries/linux64/<modelIdentifier>.so`, or why there is none.
+    pub fn binary(&self, fmu: &Path) -> Result<PathBuf, FmuError> {
+        let name = format!("{}.so", self.description.model_identifier);
+        let path = self.root().join("binaries").join(PLATFORM).join(&name);
+        if path.is_file() {
+            return Ok(path);
+        }
+        let platforms = fs::read_dir(self.root().join("binaries"))
+            .map(|dirs| {
+                dirs.filter_map(|d| d.ok().map(|d| d.file_name().to_string_lossy().into_owned()))
+                    .collect::<Vec<_>>()
+            })
+            .unwrap_or_default();
+        Err(FmuError::MissingBinary {
+            file: fmu.to_path_buf(),
+            expected: format!("binaries/{PLATFORM}/{name}"),
+            platforms,
+        })
+    }
+
+    /// The `resources` folder as the `file:` URI `fmi2Instantiate` takes.
+    pub fn resources_uri(&self) -> String {
+        format!("file://{}/resources/", self.root().display())
+    }
+}
+
+/// Reads only `modelDescription.xml` of the FMU at `fmu`.
+///
+/// # Errors
+///
+/// When the file is not a zip, has no (or a too large) model description,
+/// or the description is invalid.
+pub fn read_description(fmu: &Path) -> Result<ModelDescription, FmuError> {
+    let mut zip = open(fmu)?;
+    let mut entry = zip
+        .by_name("modelDescription.xml")
+        .map_err(|_| archive_error(fmu, "no modelDescription.xml at the archive's root"))?;
+    if entry.size() > MAX_XML_BYTES {
+        return Err(archive_error(
+            fmu,
+            &format!(
+                "modelDescription.xml has {} bytes, more than {MAX_XML_BYTES}",
+                entry.size()
+            ),
+        ));
+    }
+    let mut text = String::new();
+    entry
+        .by_ref()
+        .take(MAX_XML_BYTES + 1)
+        .read_to_string(&mut text)
+        .map_err(|e| archive_error(fmu, &format!("modelDescription.xml: {e}")))?;
+    ModelDescription::parse(&text).map_err(|source| FmuError::Description {
+        file: fmu.to_path_buf(),
+        source,
+    })
+}
+
+/// Checks every entry of the FMU at `fmu` without unpacking it: what a
+/// host that unpacks by itself (fmpy, whose `zipfile` would quietly drop a
+/// `..` rather than refuse the archive) is given only after.
+///
+/// # Errors
+///
+/// As [`unpack`].
+pub fn check(fmu: &Path) -> Result<(), FmuError> {
+    read_description(fmu)?;
+    let mut zip = open(fmu)?;
+    entries(fmu, &mut zip).map(|_| ())
+}
+
+/// The checked relative path of every entry.
+fn entries(fmu: &Path, zip: &mut zip::ZipArchive<fs::File>) -> Result<Vec<PathBuf>, FmuError> {
+    if zip.len() > MAX_ENTRIES {
+        return Err(archive_error(
+            fmu,
+            &format!("{} entries, more than {MAX_ENTRIES}", zip.len()),
+        ));
+    }
+    let mut declared = 0u64;
+    let targets = (0..zip.len())
+        .map(|i| {
+            let target = checked_entry(fmu, zip, i)?;
+            declared = declared.saturating_add(zip.by_index(i).map_or(0, |e| e.size()));
+            Ok(target)
+        })
+        .collect::<Result<Vec<_>, _>>()?;
+    if declared > MAX_UNPACKED_BYTES {
+        return Err(archive_error(
+            fmu,
+            &format!("unpacks to {declared} bytes, more than {MAX_UNPACKED_BYTES}"),
+        ));
+    }
+    Ok(targets)
+}
+
+/// Unpacks the FMU at `fmu` into a new temporary folder, checking every
+/// entry first.
+///
+/// # Errors
+///
+/// When an entry's path is absolute, has `..` or is a link, the archive
+/// has more than [`MAX_ENTRIES`] entries or unpacks to more than
+/// [`MAX_UNPACKED_BYTES`], or anything [`read_description`] refuses.
+pub fn unpack(fmu: &Path) -> Result<Unpacked, FmuError> {
+    let description = read_description(fmu)?;
+    let mut zip = open(fmu)?;
+    let targets = entries(fmu, &mut zip)?;
+    let dir = tempfile::Builder::new()
+        .prefix("settle-fmu-")
+        .tempdir()
+        .map_err(|e| archive_error(fmu, &format!("cannot make a temporary folder: {e}")))?;
+    let mut budget = MAX_UNPACKED_BYTES;
+    for (i, target) in targets.into_iter().enumerate() {
+        let mut entry = zip
+            .by_index(i)
+            .map_err(|e| archive_error(fmu, &e.to_string()))?;
+        let path = dir.path().join(&target);
+        let written = if entry.is_dir() {
+            fs::create_dir_all(&path).map(|()| 0)
+        } else {
+            write_entry(&mut entry, &path, budget)
+        }
+        .map_err(|e| archive_error(fmu, &format!("unpacking {}: {e}", target.display())))?;
+        budget -= written;
+    }
+    Ok(Unpacked { dir, description })
+}
+
+/// The relative path entry `i` unpacks to, if it is safe.
+fn checked_entry(
+    fmu: &Path,
+    zip: &mut zip::ZipArchive<fs::File>,
+    i: usize,
+) -> Result<PathBuf, FmuError> {
+    let entry = zip
+        .by_index(i)
+        .map_err(|e| archive_error(fmu, &e.to_string()))?;
+    let name = entry.name().map(|n| n.into_owned()).unwrap_or_default();
+    if entry.is_symlink() {
+        return Err(archive_error(
+            fmu,
+            &format!("entry \"{name}\" is a symbolic link; links are not unpacked"),
+        ));
+    }
+    // The zip crate's `enclosed_name` strips a leading root rather than
+    // refusing it: absolute paths are refused here first.
+    let absolute = name.starts_with(['/', '\\']) || name.as_bytes().get(1) == Some(&b':');
+    let outside = |why: &str| {
+        archive_error(
+            fmu,
+            &format!(
+                "entry \"{name}\" would land outside the FMU's folder ({why}); \
+                 entries must be relative paths inside it"
+            ),
+        )
+    };
+    if absolute {
+        return Err(outside("an absolute path"));
+    }
+    entry
+        .enclosed_name()
+        .ok_or_else(|| outside("a `..` that climbs out of it"))
+}
+
+/// Copies one file entry to `path`, at most `budget` bytes.
+fn write_entry(entry: &mut impl Read, path: &Path, budget: u64) -> io::Result<u64> {
+    if let Some(parent) = path.parent() {
+        fs::create_dir_all(parent)?;
+    }
+    let mut file = fs::File::create(path)?;
+    let written = io::copy(&mut entry.take(budget + 1), &mut file)?;
+    if written > budget {
+        return Err(io::Error::other(format!(
+            "the FMU unpacks to more than {MAX_UNPACKED_BYTES} bytes"
+        )));
+    }
+    Ok(written)
+}
+
+fn open(fmu: &Path) -> Result<zip::ZipArchive<fs::File>, FmuError> {
+    let file = fs::File::open(fmu).map_err(|e| archive_error(fmu, &e.to_string()))?;
+    zip::ZipArchive::new(file).map_err(|e| archive_error(fmu, &format!("not a zip archive: {e}")))
+}
+
+fn archive_error(fmu: &Path, reason: &str) -> FmuError {
+    FmuError::Archive {
+        file: fmu.to_path_buf(),
+        reason: reason.to_string(),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use std::io::Write;
+
+    use zip::write::SimpleFileOptions;
+
+    use super::*;
+
+    const DESCRIPTION: &str = r#"<fmiModelDescription fmiVersion="2.0" modelName="m" guid="g">
+<CoSimulation modelIdentifier="m"/></fmiModelDescription>"#;
+
+    /// An FMU at `dir/x.fmu` of `entries` (name, content).
+    fn fmu(dir: &Path, entries: &[(&str, &[u8])]) -> PathBuf {
+        let path = dir.join("x.fmu");
+        let mut zip = zip::ZipWriter::new(fs::File::create(&path).unwrap());
+        for (name, content) in entries {
+            zip.start_file(*name, SimpleFileOptions::default()).unwrap();
+            zip.write_all(content).unwrap();
+        }
+        zip.finish().unwrap();
+        path
+    }
+
+    #[test]
+    fn unpacks_a_well_formed_fmu() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = fmu(
+            dir.path(),
+            &[
+                ("modelDescription.xml", DESCRIPTION.as_bytes()),
+                ("binaries/linux64/m.so", b"ELF"),
+                ("resources/plant.toml", b"[plant]"),
+            ],
+        );
+        let unpacked = unpack(&path).unwrap();
+        let binary = unpacked.binary(&path).unwrap();
+        assert_eq!(fs::read(binary).unwrap(), b"ELF");
+        assert!(unpacked.resources_uri().starts_with("file:///"));
+        let root = unpacked.root().to_path_buf();
+        drop(unpacked);
+        assert!(!root.exists(), "the temporary folder is removed");
+    }
+
+    #[test]
+    fn refuses_paths_that_leave_the_folder() {
+        let dir = tempfile::tempdir().unwrap();
+        for evil in ["../evil.so", "binaries/../../evil", "/etc/evil"] {
+            let path = fmu(
+                dir.path(),
+                &[
+                    ("modelDescription.xml", DESCRIPTION.as_bytes()),
+                    (evil, b"x"),
+                ],
+            );
+            let err = unpack(&path).unwrap_err().to_string();
+            assert!(err.contains(evil) && err.contains("outside"), "{err}");
+        }
+        assert!(!dir.path().parent().unwrap().join("evil.so").exists());
+    }
+
+    #[test]
+    fn refuses_links() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = fmu(
+            dir.path(),
+            &[("modelDescription.xml", DESCRIPTION.as_bytes())],
+        );
+        let mut zip = zip::ZipWriter::new_append(
+            fs::File::options()
+                .read(true)
+                .write(true)
+                .open(&path)
+                .unwrap(),
+        )
+        .unwrap();
+        zip.add_symlink("resources", "/etc", SimpleFileOptions::default())
+            .unwrap();
+        zip.finish().unwrap();
+        let err = unpack(&path).unwrap_err().to_string();
+        assert!(err.contains("symbolic link"), "{err}");
+    }
+
+    #[test]
+    fn names_the_missing_binary_and_the_platforms_there_are() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = fmu(
+            dir.path(),
+            &[
+                ("modelDescription.xml", DESCRIPTION.as_bytes()),
+                ("binaries/win64/m.dll", b"MZ"),
+            ],
+        );
+        let err = unpack(&path)
+            .unwrap()
+            .binary(&path)
+            .unwrap_err()
+            .to_string();
+        assert!(
+            err.contains("binaries/linux64/m.so") && err.contains("win64"),
+            "{err}"
+        );
+    }
+
+    #[test]
+    fn refuses_what_is_not_an_fmu() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("x.fmu");
+        fs::write(&path, b"not a zip").unwrap();
+        assert!(unpack(&path).unwrap_err().to_string().contains("not a zip"));
+        let path = fmu(dir.path(), &[("other.xml", b"<a/>")]);
+        assert!(
+            unpack(&path)
+                .unwrap_err()
+                .to_string()
+                .contains("modelDescription.xml")
+        );
+    }
+}

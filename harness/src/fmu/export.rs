@@ -1,0 +1,372 @@
+//! settle's plants as FMI 2.0 co-simulation FMUs.
+//!
+//! What is exported is the `[plant]` table of a scenario file (or of a
+//! file holding only that table). An exported FMU is the one binary of the `settle-fmu` crate
+//! (`models/fmu`, `libsettle_fmu.so`) with the plant it runs described in
+//! `resources/plant.toml` (the scenario's `[plant]` table and the FMU's
+//! GUID) and a `modelDescription.xml` generated from the plant's ports.
+//! Variables are named `PORT[i]`; value references are laid out by
+//! [`ValueReferences`], which the binary uses too.
+
+use std::fmt::Write as _;
+use std::fs;
+use std::io::Write as _;
+use std::path::{Path, PathBuf};
+
+use models::Plant;
+use sha2::{Digest, Sha256};
+use zip::write::SimpleFileOptions;
+
+use super::description::ModelDescription;
+use crate::scenario::{self, PlantSpec};
+use crate::xml::escape;
+
+/// The binary's file name as cargo builds it.
+pub const LIBRARY_FILE: &str = "libsettle_fmu.so";
+/// The model identifier of every exported FMU (the binary is
+/// `binaries/linux64/settle_fmu.so`).
+pub const MODEL_IDENTIFIER: &str = "settle_fmu";
+/// Where in the FMU the plant is described.
+pub const PLANT_RESOURCE: &str = "plant.toml";
+/// The name of the one parameter: plant steps per communication step.
+pub const INTERNAL_STEPS: &str = "internal_steps";
+/// Overrides where the binary is looked for.
+pub const LIBRARY_ENV: &str = "SETTLE_FMU_LIBRARY";
+
+/// How the archive's entries are stored.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Compression {
+    /// Uncompressed: fast, for FMUs made for one run.
+    Stored,
+    /// Deflated: small, for FMUs to hand on.
+    Deflated,
+}
+
+/// Value references of an exported plant: the inputs' elements from 0,
+/// then the outputs', then [`INTERNAL_STEPS`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct ValueReferences {
+    /// Number of input elements.
+    pub inputs: u32,
+    /// Number of output elements.
+    pub outputs: u32,
+}
+
+impl ValueReferences {
+    /// The layout of `plant`.
+    pub fn of(plant: &dyn Plant) -> Self {
+        let count = |n: usize| u32::try_from(n).expect("fewer than 2³² elements");
+        ValueReferences {
+            inputs: count(plant.inputs().len()),
+            outputs: count(plant.outputs().len()),
+        }
+    }
+
+    /// The value reference of [`INTERNAL_STEPS`].
+    pub fn internal_steps(self) -> u32 {
+        self.inputs + self.outputs
+    }
+}
+
+/// `resources/plant.toml`: what the binary builds its plant from.
+#[derive(serde::Serialize)]
+struct Resource<'a> {
+    guid: &'a str,
+    plant: &'a PlantSpec,
+}
+
+/// The plant section of `plant` as the binary reads it, and its GUID (a
+/// digest of the section, so that the same plant gives the same GUID).
+pub fn plant_resource(plant: &PlantSpec) -> Result<(String, String), String> {
+    let bare = toml::to_string(&Resource { guid: "", plant })
+        .map_err(|e| format!("cannot write the plant as TOML: {e}"))?;
+    let digest = Sha256::digest(bare.as_bytes());
+    let hex: String = digest.iter().take(16).fold(String::new(), |mut s, b| {
+        let _ = write!(s, "{b:02x}");
+        s
+    });
+    let guid = format!(
+        "{{{}-{}-{}-{}-{}}}",
+        &hex[0..8],
+        &hex[8..12],
+        &hex[12..16],
+        &hex[16..20],
+        &hex[20..32]
+    );
+    let text = toml::to_string(&Resource { guid: &guid, plant })
+        .map_err(|e| format!("cannot write the plant as TOML: {e}"))?;
+    Ok((text, guid))
+}
+
+/// The `[plant]` of the scenario (or plant-only file) at `path`, which
+/// must be one settle builds itself (not an FMU) with no model error, and
+/// the name the FMU gets: the file's `name`, else its stem.
+fn exportable_plant(path: &Path) -> Result<(String, PlantSpec), String> {
+    let text = fs::read_to_string(path).map_err(|e| format!("{}: {e}", path.display()))?;
+    let table: toml::Table =
+        toml::from_str(&text).map_err(|e| format!("{}: {e}", path.display()))?;
+    if table.contains_key("model_error") {
+        return Err(format!(
+            "{}: a [model_error] changes the plant in ways its [plant] table cannot say; \
+             export a scenario without one",
+            path.display()
+        ));
+    }
+    let kind = table
+        .get("plant")
+        .and_then(|p| p.get("kind"))
+        .and_then(toml::Value::as_str);
+    if kind == Some("fmu") {
+        return Err(format!("{}: its plant is an FMU already", path.display()));
+    }
+    let plant = scenario::parse_plant(path, &text).map_err(|e| e.to_string())?;
+    let name = match table.get("name").and_then(toml::Value::as_str) {
+        Some(name) => name.to_string(),
+        None => path
+            .file_stem()
+            .map_or("plant".into(), |s| s.to_string_lossy().into_owned()),
+    };
+    Ok((name, plant))
+}
+
+/// The model description of the FMU that [`export_scenario`] would make.
+pub fn description_of_scenario(path: &Path) -> Result<ModelDescription, String> {
+    let (name, plant) = exportable_plant(path)?;
+    let (_, guid) = plant_resource(&plant)?;
+    let built = crate::assemble::plant(&plant, None);
+    ModelDescription::parse(&model_description(&name, built.as_ref(), &guid))
+        .map_err(|e| format!("settle wrote an invalid model description: {e}"))
+}
+
+/// Exports the plant of the scenario at `scenario` as an FMU at `out`
+/// (written to a temporary file beside it, then renamed into place).
+pub fn export_scenario(
+    scenario: &Path,
+    out: &Path,
+    compression: Compression,
+) -> Result<(), String> {
+    let (name, plant) = exportable_plant(scenario)?;
+    let (resource, guid) = plant_resource(&plant)?;
+    let built = crate::assemble::plant(&plant, None);
+    let description = model_description(&name, built.as_ref(), &guid);
+    let library = library()?;
+    let binary = fs::read(&library).map_err(|e| format!("reading {}: {e}", library.display()))?;
+    let entries: [(&str, &[u8]); 3] = [
+        ("modelDescription.xml", description.as_bytes()),
+        ("binaries/linux64/settle_fmu.so", &binary),
+        ("resources/plant.toml", resource.as_bytes()),
+    ];
+    write_zip(out, &entries, compression).map_err(|e| format!("writing {}: {e}", out.display()))
+}
+
+/// Writes `entries` as a zip at `out`, atomically.
+fn write_zip(
+    out: &Path,
+    entries: &[(&str, &[u8])],
+    compression: Compression,
+) -> std::io::Result<()> {
+    let dir = out
+        .parent()
+        .filter(|p| !p.as_os_str().is_empty())
+        .unwrap_or(Path::new("."));
+    let temporary = tempfile::NamedTempFile::new_in(dir)?;
+    let mut zip = zip::ZipWriter::new(temporary.reopen()?);
+    let method = match compression {
+        Compression::Stored => zip::CompressionMethod::Stored,
+        Compression::Deflated => zip::CompressionMethod::Deflated,
+    };
+    let options = SimpleFileOptions::default()
+        .compression_method(method)
+        .unix_permissions(0o644);
+    for (name, bytes) in entries {
+        zip.start_file(*name, options)?;
+        zip.write_all(bytes)?;
+    }
+    zip.finish()?;
+    temporary.persist(out).map_err(|e| e.error)?;
+    Ok(())
+}
+
+/// Where the `settle-fmu` binary is: `$SETTLE_FMU_LIBRARY`, else beside
+/// this executable (or in its `deps/`, where cargo puts it when it builds
+/// it as a dependency of the `scenario` binary).
+pub fn library() -> Result<PathBuf, String> {
+    if let Some(path) = std::env::var_os(LIBRARY_ENV) {
+        let path = PathBuf::from(path);
+        return if path.is_file() {
+            Ok(path)
+        } else {
+            Err(format!("{LIBRARY_ENV} = {} is not a file", path.display()))
+        };
+    }
+    let exe = std::env::current_exe().map_err(|e| format!("cannot find this executable: {e}"))?;
+    let dir = exe.parent().unwrap_or(Path::new("."));
+    let candidates = [
+        dir.join(LIBRARY_FILE),
+        dir.join("deps").join(LIBRARY_FILE),
+        dir.parent().unwrap_or(dir).join(LIBRARY_FILE),
+    ];
+    candidates
+        .iter()
+        .find(|p| p.is_file())
+        .cloned()
+        .ok_or_else(|| {
+            format!(
+                "settle's FMU binary {LIBRARY_FILE} is not beside {} (looked in {}); build it with \
+             `cargo build --release -p settle-fmu`, or set {LIBRARY_ENV}",
+                exe.display(),
+                candidates
+                    .iter()
+                    .map(|p| p.display().to_string())
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            )
+        })
+}
+
+/// The `modelDescription.xml` of `plant` exported as `name`.
+///
+/// Inputs are continuous Real inputs starting at 0; outputs continuous
+/// Real outputs, `initial="calculated"` (so listed in InitialUnknowns as
+/// well as in Outputs, FMI 2.0 §2.2.8); [`INTERNAL_STEPS`] a fixed Integer
+/// parameter.
+pub fn model_description(name: &str, plant: &dyn Plant, guid: &str) -> String {
+    let vr = ValueReferences::of(plant);
+    let mut units: Vec<&str> = plant
+        .inputs()
+        .ports()
+        .iter()
+        .chain(plant.outputs().ports())
+        .map(|p| p.unit)
+        .filter(|u| !u.is_empty())
+        .collect();
+    units.sort_unstable();
+    units.dedup();
+    let mut xml = String::new();
+    let _ = writeln!(xml, r#"<?xml version="1.0" encoding="UTF-8"?>"#);
+    let _ = writeln!(
+        xml,
+        r#"<fmiModelDescription fmiVersion="2.0" modelName="{}" guid="{guid}" description="settle plant, exported" generationTool="settle {}" variableNamingConvention="structured" numberOfEventIndicators="0">"#,
+        escape(name),
+        env!("CARGO_PKG_VERSION")
+    );
+    let _ = writeln!(
+        xml,
+        r#"  <CoSimulation modelIdentifier="{MODEL_IDENTIFIER}" canHandleVariableCommunicationStepSize="true" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="false" canSerializeFMUstate="false"/>"#
+    );
+    xml.push_str("  <UnitDefinitions>\n");
+    for unit in &units {
+        let _ = writeln!(xml, r#"    <Unit name="{}"/>"#, escape(unit));
+    }
+    xml.push_str("  </UnitDefinitions>\n");
+    xml.push_str(r#"  <DefaultExperiment startTime="0" stepSize="0.001"/>"#);
+    xml.push_str("\n  <ModelVariables>\n");
+    let mut index = 0;
+    for (port, range) in plant.inputs().ranges() {
+        for i in range {
+            index += 1;
+            let _ = writeln!(
+                xml,
+                r#"    <ScalarVariable name="{}[{}]" valueReference="{i}" description="{}" causality="input" variability="continuous"><Real start="0"{}/></ScalarVariable>"#,
+                port.name,
+                i - plant.inputs().range(port.name).expect("own port").start,
+                escape(port.description),
+                unit_attribute(port.unit)
+            );
+        }
+    }
+    let first_output = index + 1;
+    for (port, range) in plant.outputs().ranges() {
+        let start = range.start;
+        for i in range {
+            index += 1;
+            let _ = writeln!(
+                xml,
+                r#"    <ScalarVariable name="{}[{}]" valueReference="{}" description="{}" causality="output" variability="continuous" initial="calculated"><Real{}/></ScalarVariable>"#,
+                port.name,
+                i - start,
+                vr.inputs as usize + i,
+                escape(port.description),
+                unit_attribute(port.unit)
+            );
+        }
+    }
+    let _ = writeln!(
+        xml,
+        r#"    <ScalarVariable name="{INTERNAL_STEPS}" valueReference="{}" description="plant steps per communication step" causality="parameter" variability="fixed"><Integer start="1" min="1"/></ScalarVariable>"#,
+        vr.internal_steps()
+    );
+    xml.push_str("  </ModelVariables>\n  <ModelStructure>\n    <Outputs>\n");
+    let unknowns: String = (first_output..=index)
+        .map(|k| format!("      <Unknown index=\"{k}\"/>\n"))
+        .collect();
+    xml.push_str(&unknowns);
+    xml.push_str("    </Outputs>\n    <InitialUnknowns>\n");
+    xml.push_str(&unknowns);
+    xml.push_str("    </InitialUnknowns>\n  </ModelStructure>\n</fmiModelDescription>\n");
+    xml
+}
+
+fn unit_attribute(unit: &str) -> String {
+    if unit.is_empty() {
+        String::new()
+    } else {
+        format!(r#" unit="{}""#, escape(unit))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::fmu::description::{Causality, VariableType};
+
+    #[test]
+    fn describes_every_port_element_with_consecutive_value_references() {
+        let plant = models::plant::FlexibleJoint::new(models::plant::FlexibleJointParams {
+            motor_inertia_kgm2: 0.5,
+            link_inertia_kgm2: 2.0,
+            stiffness_nm_per_rad: 2000.0,
+            damping_nms_per_rad: 1.0,
+            gravity_load_nm: 0.0,
+            initial_angle_rad: 0.0,
+        })
+        .unwrap();
+        let xml = model_description("joint", &plant, "{g}");
+        let md = ModelDescription::parse(&xml).unwrap();
+        let vr = ValueReferences::of(&plant);
+        assert_eq!(md.variables.len() as u32, vr.internal_steps() + 1);
+        for (k, v) in md.variables.iter().enumerate() {
+            assert_eq!(v.value_reference, k as u32, "{}", v.name);
+        }
+        let tau = md.variable("tau[0]").unwrap();
+        assert_eq!(
+            (tau.causality, tau.kind),
+            (Causality::Input, VariableType::Real)
+        );
+        assert_eq!(
+            md.variable("thetad[0]").unwrap().causality,
+            Causality::Output
+        );
+        let steps = md.variable(INTERNAL_STEPS).unwrap();
+        assert_eq!(
+            (steps.kind, steps.value_reference),
+            (VariableType::Integer, vr.internal_steps())
+        );
+        assert_eq!(md.model_identifier, MODEL_IDENTIFIER);
+    }
+
+    #[test]
+    fn the_plant_resource_reads_back_as_the_same_plant_with_a_stable_guid() {
+        let source = fs::read_to_string(
+            Path::new(env!("CARGO_MANIFEST_DIR"))
+                .join("../scenarios/rapier_ur16e_payload_unshaped.toml"),
+        )
+        .unwrap();
+        let spec = scenario::parse(Path::new("x.toml"), &source).unwrap().plant;
+        let (text, guid) = plant_resource(&spec).unwrap();
+        let back = scenario::parse_plant(Path::new(PLANT_RESOURCE), &text).unwrap();
+        assert_eq!(format!("{back:?}"), format!("{spec:?}"));
+        assert_eq!(plant_resource(&back).unwrap().1, guid);
+        assert!(text.contains(&guid));
+    }
+}

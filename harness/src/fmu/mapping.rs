@@ -1,0 +1,387 @@
+//! A scenario's mapping of ports to FMU variables, checked against the
+//! FMU's model description: every name exists, inputs are Real inputs,
+//! outputs are Real outputs, start values fit their variable's type. A name
+//! that does not exist is reported with the closest names there are.
+
+use super::description::{Causality, ModelDescription, ScalarVariable, Variability, VariableType};
+use super::{Value, archive, export};
+use crate::scenario::{FmuBackend, FmuPlantSpec, Problem, StartValue};
+
+/// How many close matches an unknown name is reported with.
+const CLOSE_MATCHES: usize = 3;
+/// How similar a name must be to count as a close match (normalized
+/// Damerau–Levenshtein similarity).
+const SIMILARITY: f64 = 0.5;
+
+/// A port and the value references of its elements, with their unit.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PortMap {
+    /// The port's name.
+    pub port: String,
+    /// One value reference per element.
+    pub value_references: Vec<u32>,
+    /// The unit of the first variable (empty if none).
+    pub unit: String,
+}
+
+/// A checked mapping.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Mapping {
+    /// Input ports, in the spec's (sorted) order.
+    pub inputs: Vec<PortMap>,
+    /// Output ports, in the spec's (sorted) order.
+    pub outputs: Vec<PortMap>,
+    /// Start values by value reference.
+    pub values: Vec<(u32, Value)>,
+}
+
+/// The model description of the FMU `spec` names: read from its file, or
+/// made from the plant it exports.
+///
+/// # Errors
+///
+/// When neither or both of `file` and `export` are given (as a problem at
+/// `plant.file`), or the FMU or the exported scenario is unusable.
+pub fn description_of(spec: &FmuPlantSpec) -> Result<ModelDescription, Problem> {
+    match (&spec.file, &spec.export) {
+        (Some(file), None) => archive::read_description(file)
+            .map_err(|e| problem("plant.file", e.to_string(), "an FMI 2.0 co-simulation FMU")),
+        (None, Some(scenario)) => export::description_of_scenario(scenario).map_err(|e| {
+            problem(
+                "plant.export",
+                e,
+                "a scenario file whose plant settle can export (not itself an FMU)",
+            )
+        }),
+        _ => Err(problem(
+            "plant.file",
+            "give exactly one of `file` and `export`",
+            "`file = \"X.fmu\"`, or `export = \"SCENARIO.toml\"` for that scenario's plant",
+        )),
+    }
+}
+
+/// Every problem with `spec` and the FMU it names.
+pub fn check_spec(spec: &FmuPlantSpec) -> Vec<Problem> {
+    let mut problems = Vec::new();
+    if spec.python.is_some() && spec.backend == FmuBackend::Native {
+        problems.push(problem(
+            "plant.python",
+            "an interpreter for the native backend",
+            "`python` with backend = \"fmpy\" only",
+        ));
+    }
+    match description_of(spec) {
+        Ok(description) => {
+            if spec.backend == FmuBackend::Native && description.needs_python_host() {
+                problems.push(problem(
+                    "plant.backend",
+                    format!(
+                        "the FMU was made by {}, whose binary runs its model in the host's \
+                         Python; the native backend cannot run it",
+                        description
+                            .generation_tool
+                            .as_deref()
+                            .unwrap_or("PythonFMU")
+                    ),
+                    "backend = \"fmpy\" for this FMU",
+                ));
+            }
+            if let Err(found) = map(spec, &description) {
+                problems.extend(found);
+            }
+        }
+        Err(found) => problems.push(found),
+    }
+    problems
+}
+
+/// The mapping of `spec` on `description`.
+///
+/// # Errors
+///
+/// Every name that does not exist or does not fit, as problems at its
+/// field (`plant.outputs.q`, `plant.start.mass_kg`, …).
+pub fn map(spec: &FmuPlantSpec, description: &ModelDescription) -> Result<Mapping, Vec<Problem>> {
+    let mut problems = Vec::new();
+    if spec.inputs.is_empty() {
+        problems.push(problem(
+            "plant.inputs",
+            "no input port",
+            "`tau = [\"<FMU input>\", …]`, one Real input per joint",
+        ));
+    }
+    let mut ports = |section: &str,
+                     table: &std::collections::BTreeMap<String, Vec<String>>,
+                     want: &[Causality]| {
+        table
+            .iter()
+            .map(|(port, names)| {
+                let path = format!("plant.{section}.{port}");
+                if names.is_empty() {
+                    problems.push(problem(
+                        &path,
+                        "no variables",
+                        "one FMU variable per element",
+                    ));
+                }
+                let vars: Vec<_> = names
+                    .iter()
+                    .filter_map(|name| lookup(description, name, &path, want, &mut problems))
+                    .collect();
+                PortMap {
+                    port: port.clone(),
+                    value_references: vars.iter().map(|v| v.value_reference).collect(),
+                    unit: vars
+                        .first()
+                        .and_then(|v| v.unit.clone())
+                        .unwrap_or_default(),
+                }
+            })
+            .collect::<Vec<_>>()
+    };
+    let inputs = ports("inputs", &spec.inputs, &[Causality::Input]);
+    let outputs = ports(
+        "outputs",
+        &spec.outputs,
+        &[Causality::Output, Causality::Local],
+    );
+    let values = spec
+        .start
+        .iter()
+        .filter_map(|(name, value)| start_value(description, name, value, &mut problems))
+        .collect();
+    if problems.is_empty() {
+        Ok(Mapping {
+            inputs,
+            outputs,
+            values,
+        })
+    } else {
+        Err(problems)
+    }
+}
+
+/// The Real variable `name` of one of the causalities `want`.
+fn lookup<'a>(
+    description: &'a ModelDescription,
+    name: &str,
+    path: &str,
+    want: &[Causality],
+    problems: &mut Vec<Problem>,
+) -> Option<&'a ScalarVariable> {
+    let wanted = want
+        .iter()
+        .map(ToString::to_string)
+        .collect::<Vec<_>>()
+        .join(" or ");
+    let Some(var) = description.variable(name) else {
+        problems.push(unknown(
+            description,
+            name,
+            path,
+            &format!("a Real {wanted} of the FMU"),
+        ));
+        return None;
+    };
+    if !want.contains(&var.causality) || var.kind != VariableType::Real {
+        problems.push(problem(
+            path,
+            format!("\"{name}\" is a {} {}", var.kind, var.causality),
+            format!("a Real {wanted}"),
+        ));
+        return None;
+    }
+    Some(var)
+}
+
+/// The start value of variable `name`, typed as the variable.
+fn start_value(
+    description: &ModelDescription,
+    name: &str,
+    value: &StartValue,
+    problems: &mut Vec<Problem>,
+) -> Option<(u32, Value)> {
+    let path = format!("plant.start.{name}");
+    let settable = "a parameter, an input or a variable with a start value, not a constant";
+    let Some(var) = description.variable(name) else {
+        problems.push(unknown(description, name, &path, settable));
+        return None;
+    };
+    let can_set = var.variability != Variability::Constant
+        && (matches!(var.causality, Causality::Parameter | Causality::Input)
+            || var.start.is_some());
+    if !can_set {
+        problems.push(problem(
+            &path,
+            format!(
+                "\"{name}\" is a {} {:?} variable",
+                var.causality, var.variability
+            ),
+            settable,
+        ));
+        return None;
+    }
+    let typed = match (var.kind, value) {
+        (VariableType::Real, StartValue::Real(x)) => Some(Value::Real(*x)),
+        (VariableType::Real, StartValue::Integer(i)) => Some(Value::Real(*i as f64)),
+        (VariableType::Integer | VariableType::Enumeration, StartValue::Integer(i)) => {
+            i32::try_from(*i).ok().map(Value::Integer)
+        }
+        (VariableType::Boolean, StartValue::Boolean(b)) => Some(Value::Boolean(*b)),
+        (VariableType::String, StartValue::String(s)) => Some(Value::String(s.clone())),
+        _ => None,
+    };
+    if typed.is_none() {
+        problems.push(problem(
+            &path,
+            format!("{value:?} does not fit \"{name}\", a {} variable", var.kind),
+            match var.kind {
+                VariableType::Real => "a number",
+                VariableType::Integer | VariableType::Enumeration => "a 32-bit integer",
+                VariableType::Boolean => "true or false",
+                VariableType::String => "a string",
+            },
+        ));
+    }
+    typed.map(|v| (var.value_reference, v))
+}
+
+/// A problem for a name the FMU does not have, with its closest names.
+fn unknown(description: &ModelDescription, name: &str, path: &str, allowed: &str) -> Problem {
+    let mut scored: Vec<(f64, &str)> = description
+        .variables
+        .iter()
+        .map(|v| {
+            (
+                strsim::normalized_damerau_levenshtein(name, &v.name),
+                v.name.as_str(),
+            )
+        })
+        .filter(|(s, _)| *s >= SIMILARITY)
+        .collect();
+    scored.sort_by(|a, b| b.0.total_cmp(&a.0));
+    let close: Vec<_> = scored
+        .iter()
+        .take(CLOSE_MATCHES)
+        .map(|(_, n)| format!("\"{n}\""))
+        .collect();
+    let hint = if close.is_empty() {
+        String::new()
+    } else {
+        format!("; close matches: {}", close.join(", "))
+    };
+    problem(
+        path,
+        format!("the FMU has no variable \"{name}\"{hint}"),
+        allowed,
+    )
+}
+
+fn problem(path: &str, message: impl Into<String>, allowed: impl Into<String>) -> Problem {
+    Problem {
+        path: path.to_string(),
+        message: message.into(),
+        allowed: allowed.into(),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use std::collections::BTreeMap;
+
+    use super::*;
+
+    const DESCRIPTION: &str = r#"<fmiModelDescription fmiVersion="2.0" modelName="m" guid="g">
+  <CoSimulation modelIdentifier="m"/>
+  <ModelVariables>
+    <ScalarVariable name="force" valueReference="0" causality="input"><Real start="0" unit="N"/></ScalarVariable>
+    <ScalarVariable name="x" valueReference="1" causality="output"><Real/></ScalarVariable>
+    <ScalarVariable name="v" valueReference="2" causality="output"><Real/></ScalarVariable>
+    <ScalarVariable name="mass_kg" valueReference="3" causality="parameter" variability="fixed"><Real start="1"/></ScalarVariable>
+    <ScalarVariable name="steps" valueReference="4" causality="parameter" variability="fixed"><Integer start="1"/></ScalarVariable>
+    <ScalarVariable name="g" valueReference="5" causality="local" variability="constant"><Real start="9.81"/></ScalarVariable>
+  </ModelVariables>
+</fmiModelDescription>"#;
+
+    fn spec(
+        inputs: &[(&str, &[&str])],
+        outputs: &[(&str, &[&str])],
+        start: &[(&str, StartValue)],
+    ) -> FmuPlantSpec {
+        let table = |pairs: &[(&str, &[&str])]| -> BTreeMap<String, Vec<String>> {
+            pairs
+                .iter()
+                .map(|(k, v)| (k.to_string(), v.iter().map(|s| s.to_string()).collect()))
+                .collect()
+        };
+        FmuPlantSpec {
+            file: Some("m.fmu".into()),
+            export: None,
+            backend: FmuBackend::Native,
+            python: None,
+            step_timeout_s: 1.0,
+            inputs: table(inputs),
+            outputs: table(outputs),
+            start: start
+                .iter()
+                .map(|(k, v)| (k.to_string(), v.clone()))
+                .collect(),
+        }
+    }
+
+    fn description() -> ModelDescription {
+        ModelDescription::parse(DESCRIPTION).unwrap()
+    }
+
+    #[test]
+    fn maps_ports_to_value_references_and_types_start_values() {
+        let s = spec(
+            &[("tau", &["force"])],
+            &[("q", &["x"]), ("qd", &["v"])],
+            &[
+                ("mass_kg", StartValue::Integer(2)),
+                ("steps", StartValue::Integer(4)),
+            ],
+        );
+        let m = map(&s, &description()).unwrap();
+        assert_eq!(m.inputs[0].value_references, [0]);
+        assert_eq!(m.inputs[0].unit, "N");
+        assert_eq!(
+            m.outputs
+                .iter()
+                .map(|p| (p.port.as_str(), p.value_references[0]))
+                .collect::<Vec<_>>(),
+            [("q", 1), ("qd", 2)]
+        );
+        assert_eq!(m.values, [(3, Value::Real(2.0)), (4, Value::Integer(4))]);
+    }
+
+    #[test]
+    fn every_bad_name_is_a_problem_at_its_field_with_close_matches() {
+        let s = spec(
+            &[("tau", &["forse"])],
+            &[("q", &["x"]), ("qd", &["force"])],
+            &[
+                ("mas_kg", StartValue::Real(1.0)),
+                ("steps", StartValue::Real(1.5)),
+                ("g", StartValue::Real(1.0)),
+            ],
+        );
+        let problems = map(&s, &description()).unwrap_err();
+        let at = |path: &str| {
+            problems
+                .iter()
+                .find(|p| p.path == path)
+                .unwrap_or_else(|| panic!("no problem at {path}: {problems:?}"))
+        };
+        let typo = at("plant.inputs.tau");
+        assert!(typo.message.contains(r#"no variable "forse""#), "{typo:?}");
+        assert!(typo.message.contains(r#""force""#), "{typo:?}");
+        assert!(at("plant.outputs.qd").message.contains("is a Real input"));
+        assert!(at("plant.start.mas_kg").message.contains(r#""mass_kg""#));
+        assert_eq!(at("plant.start.steps").allowed, "a 32-bit integer");
+        assert!(at("plant.start.g").message.contains("Constant"));
+        assert_eq!(problems.len(), 5, "{problems:?}");
+    }
+}

@@ -1,0 +1,377 @@
+//! The native backend: an FMI 2.0 co-simulation binary loaded into this
+//! process and called directly.
+//!
+//! The binary is untrusted in what it returns, not in what it does: it runs
+//! in the harness's process, so a crash of the FMU's code is a crash of the
+//! harness and a hang is a hang (use the fmpy backend, a separate process
+//! with a step timeout, for FMUs you do not trust that far). Every status
+//! is checked; anything worse than `fmi2Warning` fails the step with the
+//! function's name, the time and what the FMU logged.
+
+use std::cell::Cell;
+use std::ffi::{CStr, CString, c_void};
+use std::mem::ManuallyDrop;
+use std::path::Path;
+use std::sync::Mutex;
+
+use libloading::Library;
+
+use super::archive::{Unpacked, unpack};
+use super::fmi2::*;
+use super::{Backend, FmuError, Setup, Value};
+
+/// What the FMU logged since it was last asked.
+#[derive(Debug, Default)]
+struct LogSink(Mutex<Vec<String>>);
+
+impl LogSink {
+    /// Takes the messages, joined for an error text.
+    fn drain(&self) -> String {
+        let mut messages = self
+            .0
+            .lock()
+            .unwrap_or_else(std::sync::PoisonError::into_inner);
+        let text = messages.join("; ");
+        messages.clear();
+        text
+    }
+}
+
+/// The FMU's functions, copied out of the library (valid while it is loaded).
+#[derive(Clone, Copy)]
+struct Api {
+    instantiate: fmi2Instantiate,
+    free_instance: fmi2FreeInstance,
+    setup_experiment: fmi2SetupExperiment,
+    enter_initialization_mode: fmi2ComponentCall,
+    exit_initialization_mode: fmi2ComponentCall,
+    terminate: fmi2ComponentCall,
+    get_real: fmi2GetReal,
+    set_real: fmi2SetReal,
+    set_integer: fmi2SetInteger,
+    set_boolean: fmi2SetInteger,
+    set_string: fmi2SetString,
+    do_step: fmi2DoStep,
+}
+
+/// A running instance of an FMU loaded natively.
+pub struct Native {
+    api: Api,
+    component: fmi2Component,
+    inputs: Vec<fmi2ValueReference>,
+    outputs: Vec<fmi2ValueReference>,
+    /// Set once a call returned `fmi2Fatal`: then no function may be
+    /// called on the instance any more, not even `fmi2FreeInstance`.
+    fatal: Cell<bool>,
+    // Dropped after the instance is freed (see `Drop`): the callbacks and
+    // log the FMU may still point at, the library (unloaded in `Drop`),
+    // the unpacked folder.
+    _callbacks: Box<fmi2CallbackFunctions>,
+    log: Box<LogSink>,
+    library: ManuallyDrop<Library>,
+    _unpacked: Unpacked,
+}
+
+// SAFETY: an FMI 2.0 instance may be called from any thread as long as
+// calls are not concurrent (FMI 2.0 §2.1.5); `Native` is used through
+// `&mut self` only.
+unsafe impl Send for Native {}
+
+impl Native {
+    /// Unpacks, loads, instantiates and initializes the FMU of `setup`,
+    /// returning the instance and its outputs at the start time.
+    ///
+    /// # Errors
+    ///
+    /// When the FMU cannot be unpacked, needs a Python host (PythonFMU),
+    /// has no binary for this platform, lacks a function, or a call during
+    /// instantiation and initialization fails.
+    pub fn start(setup: &Setup) -> Result<(Self, Vec<f64>), FmuError> {
+        let unpacked = unpack(&setup.fmu)?;
+        if let Some(refusal) = refuses(&unpacked.description, &setup.fmu) {
+            return Err(refusal);
+        }
+        let binary = unpacked.binary(&setup.fmu)?;
+        let load_error = |reason: String| FmuError::Load {
+            file: setup.fmu.clone(),
+            reason,
+        };
+        // SAFETY: loading runs the library's initializers: the FMU is
+        // trusted to the extent of running in this process (module docs).
+        let library = unsafe { Library::new(&binary) }
+            .map_err(|e| load_error(format!("cannot load {}: {e}", binary.display())))?;
+        let api = Api::load(&library).map_err(load_error)?;
+        let log = Box::<LogSink>::default();
+        let callbacks = Box::new(fmi2CallbackFunctions {
+            // SAFETY: see `log_message`.
+            logger: Some(unsafe {
+                std::mem::transmute::<LogFn, fmi2CallbackLogger>(log_message as LogFn)
+            }),
+            allocate_memory: Some(allocate),
+            free_memory: Some(free),
+            step_finished: None,
+            component_environment: std::ptr::from_ref::<LogSink>(&log).cast_mut().cast(),
+        });
+        let c_string =
+            |s: &str| CString::new(s).map_err(|_| load_error(format!("{s:?} has a NUL")));
+        let instance = c_string(&setup.instance)?;
+        let guid = c_string(&unpacked.description.guid)?;
+        let resources = c_string(&unpacked.resources_uri())?;
+        // SAFETY: the strings and callbacks outlive the call; the callbacks
+        // box outlives the instance (it is freed in `Drop` first).
+        let component = unsafe {
+            (api.instantiate)(
+                instance.as_ptr(),
+                FMI2_CO_SIMULATION,
+                guid.as_ptr(),
+                resources.as_ptr(),
+                &raw const *callbacks,
+                FMI2_FALSE,
+                FMI2_FALSE,
+            )
+        };
+        if component.is_null() {
+            return Err(FmuError::Call {
+                file: setup.fmu.clone(),
+                reason: format!(
+                    "fmi2Instantiate returned NULL; the FMU logged: {}",
+                    log.drain()
+                ),
+            });
+        }
+        let mut native = Native {
+            api,
+            component,
+            inputs: setup.inputs.clone(),
+            outputs: setup.outputs.clone(),
+            fatal: Cell::new(false),
+            _callbacks: callbacks,
+            log,
+            library: ManuallyDrop::new(library),
+            _unpacked: unpacked,
+        };
+        let mut initial = vec![0.0; setup.outputs.len()];
+        native
+            .initialize(setup, &mut initial)
+            .map_err(|reason| FmuError::Call {
+                file: setup.fmu.clone(),
+                reason,
+            })?;
+        Ok((native, initial))
+    }
+
+    /// Setup experiment, initialization mode with the start values, and the
+    /// first outputs.
+    fn initialize(&mut self, setup: &Setup, outputs: &mut [f64]) -> Result<(), String> {
+        let (api, c) = (self.api, self.component);
+        let t0 = setup.start_time_s;
+        // SAFETY: `c` is a live instance of this library.
+        self.check("fmi2SetupExperiment", t0, unsafe {
+            (api.setup_experiment)(c, FMI2_FALSE, 0.0, t0, FMI2_FALSE, 0.0)
+        })?;
+        self.check("fmi2EnterInitializationMode", t0, unsafe {
+            (api.enter_initialization_mode)(c)
+        })?;
+        for (vr, value) in &setup.values {
+            let status = self.set(*vr, value)?;
+            self.check(value.setter(), t0, status)?;
+        }
+        self.check("fmi2ExitInitializationMode", t0, unsafe {
+            (api.exit_initialization_mode)(c)
+        })?;
+        self.get_outputs(t0, outputs)
+    }
+
+    /// Sets one start value or parameter.
+    fn set(&self, vr: fmi2ValueReference, value: &Value) -> Result<fmi2Status, String> {
+        let (api, c) = (self.api, self.component);
+        // SAFETY: one value reference, one value, both live for the call.
+        Ok(unsafe {
+            match value {
+                Value::Real(x) => (api.set_real)(c, &vr, 1, x),
+                Value::Integer(i) => (api.set_integer)(c, &vr, 1, i),
+                Value::Boolean(b) => (api.set_boolean)(c, &vr, 1, &fmi2Boolean::from(*b)),
+                Value::String(s) => {
+                    let s = CString::new(s.as_str()).map_err(|_| format!("{s:?} has a NUL"))?;
+                    (api.set_string)(c, &vr, 1, &s.as_ptr())
+                }
+            }
+        })
+    }
+
+    fn get_outputs(&self, t_s: f64, outputs: &mut [f64]) -> Result<(), String> {
+        // SAFETY: `outputs` has as many elements as value references.
+        let status = unsafe {
+            (self.api.get_real)(
+                self.component,
+                self.outputs.as_ptr(),
+                self.outputs.len(),
+                outputs.as_mut_ptr(),
+            )
+        };
+        self.check("fmi2GetReal", t_s, status)
+    }
+
+    /// Fails unless `status` is `fmi2OK` or `fmi2Warning`.
+    fn check(&self, function: &str, t_s: f64, status: fmi2Status) -> Result<(), String> {
+        if status == FMI2_OK || status == FMI2_WARNING {
+            return Ok(());
+        }
+        if status == FMI2_FATAL {
+            self.fatal.set(true);
+        }
+        let logged = self.log.drain();
+        let logged = if logged.is_empty() {
+            String::new()
+        } else {
+            format!("; the FMU logged: {logged}")
+        };
+        Err(format!(
+            "{function} at t = {t_s} s returned {}{logged}",
+            status_name(status)
+        ))
+    }
+}
+
+impl Backend for Native {
+    fn step(
+        &mut self,
+        t_s: f64,
+        h_s: f64,
+        inputs: &[f64],
+        outputs: &mut [f64],
+    ) -> Result<(), String> {
+        debug_assert_eq!(inputs.len(), self.inputs.len());
+        let (api, c) = (self.api, self.component);
+        // SAFETY: buffers match the value references in length.
+        let status =
+            unsafe { (api.set_real)(c, self.inputs.as_ptr(), self.inputs.len(), inputs.as_ptr()) };
+        self.check("fmi2SetReal", t_s, status)?;
+        let status = unsafe { (api.do_step)(c, t_s, h_s, FMI2_TRUE) };
+        self.check("fmi2DoStep", t_s, status)?;
+        self.get_outputs(t_s + h_s, outputs)
+    }
+}
+
+impl Drop for Native {
+    fn drop(&mut self) {
+        if self.fatal.get() {
+            // The FMU forbids any further call: its instance and library
+            // are leaked rather than freed or unloaded under it.
+            return;
+        }
+        // SAFETY: the instance is live and freed exactly once, before the
+        // library is unloaded, which nothing uses afterwards.
+        unsafe {
+            (self.api.terminate)(self.component);
+            (self.api.free_instance)(self.component);
+            ManuallyDrop::drop(&mut self.library);
+        }
+    }
+}
+
+impl Api {
+    fn load(library: &Library) -> Result<Self, String> {
+        /// Copies function `name` out of the library.
+        fn symbol<T: Copy>(library: &Library, name: &str) -> Result<T, String> {
+            // SAFETY: `T` is the function's type in the FMI 2.0 headers.
+            unsafe { library.get::<T>(name.as_bytes()) }
+                .map(|s| *s)
+                .map_err(|e| format!("the binary has no function {name}: {e}"))
+        }
+        Ok(Api {
+            instantiate: symbol(library, "fmi2Instantiate")?,
+            free_instance: symbol(library, "fmi2FreeInstance")?,
+            setup_experiment: symbol(library, "fmi2SetupExperiment")?,
+            enter_initialization_mode: symbol(library, "fmi2EnterInitializationMode")?,
+            exit_initialization_mode: symbol(library, "fmi2ExitInitializationMode")?,
+            terminate: symbol(library, "fmi2Terminate")?,
+            get_real: symbol(library, "fmi2GetReal")?,
+            set_real: symbol(library, "fmi2SetReal")?,
+            set_integer: symbol(library, "fmi2SetInteger")?,
+            set_boolean: symbol(library, "fmi2SetBoolean")?,
+            set_string: symbol(library, "fmi2SetString")?,
+            do_step: symbol(library, "fmi2DoStep")?,
+        })
+    }
+}
+
+impl Value {
+    /// The function that sets a value of this type.
+    fn setter(&self) -> &'static str {
+        match self {
+            Value::Real(_) => "fmi2SetReal",
+            Value::Integer(_) => "fmi2SetInteger",
+            Value::Boolean(_) => "fmi2SetBoolean",
+            Value::String(_) => "fmi2SetString",
+        }
+    }
+}
+
+/// The logger's fixed arguments.
+type LogFn =
+    unsafe extern "C" fn(fmi2ComponentEnvironment, fmi2String, fmi2Status, fmi2String, fmi2String);
+
+/// Keeps a message the FMU logged, unformatted.
+///
+/// The C logger is variadic (the message is a printf format), which stable
+/// Rust cannot define; this function takes the five fixed arguments, which
+/// the x86-64 and AArch64 Linux calling conventions pass the same way for
+/// variadic and non-variadic calls, and ignores the rest, so `%` patterns
+/// stay in the text.
+unsafe extern "C" fn log_message(
+    env: fmi2ComponentEnvironment,
+    _instance: fmi2String,
+    status: fmi2Status,
+    category: fmi2String,
+    message: fmi2String,
+) {
+    if env.is_null() {
+        return;
+    }
+    // SAFETY: `env` is the `LogSink` set as component environment, alive
+    // while the instance is; the strings are NUL-terminated or null.
+    let (sink, category, message) =
+        unsafe { (&*(env as *const LogSink), text(category), text(message)) };
+    let mut messages = sink
+        .0
+        .lock()
+        .unwrap_or_else(std::sync::PoisonError::into_inner);
+    messages.push(format!("[{}] {category}: {message}", status_name(status)));
+}
+
+/// A C string as text (empty when null).
+///
+/// # Safety
+///
+/// `s` is null or NUL-terminated.
+unsafe fn text(s: fmi2String) -> String {
+    if s.is_null() {
+        return String::new();
+    }
+    // SAFETY: by the caller.
+    unsafe { CStr::from_ptr(s) }.to_string_lossy().into_owned()
+}
+
+/// `fmi2CallbackAllocateMemory`: zeroed memory, as calloc.
+unsafe extern "C" fn allocate(count: usize, size: usize) -> *mut c_void {
+    // SAFETY: calloc is safe to call with any sizes.
+    unsafe { libc::calloc(count, size) }
+}
+
+/// `fmi2CallbackFreeMemory`.
+unsafe extern "C" fn free(ptr: *mut c_void) {
+    // SAFETY: `ptr` came from `allocate` (or is null).
+    unsafe { libc::free(ptr) }
+}
+
+/// Why the FMU at `fmu`, described by `description`, cannot run on this
+/// backend at all: a PythonFMU FMU runs its model in the host's Python.
+pub fn refuses(description: &super::description::ModelDescription, fmu: &Path) -> Option<FmuError> {
+    description
+        .needs_python_host()
+        .then(|| FmuError::NeedsPythonHost {
+            file: fmu.to_path_buf(),
+            tool: description.generation_tool.clone().unwrap_or_default(),
+        })
+}

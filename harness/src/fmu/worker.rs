@@ -1,0 +1,314 @@
+//! The fmpy backend: the FMU runs in a Python worker process
+//! (`harness/python/fmpy_worker.py`) driven over its standard input and
+//! output in lock-step with the master.
+//!
+//! The protocol is the worker's module docstring: length-prefixed frames,
+//! a one-byte tag, JSON for the one-off `I`nit and packed little-endian
+//! f64 for every `S`tep, whose reply is the outputs (`V`) or an error
+//! (`E`). Being a separate process, the worker can fail in every way
+//! without taking the harness along: an error status comes back as `E`, a
+//! crash as end-of-file (with the exit status and the tail of the worker's
+//! standard error), a hang as a step that does not answer within the
+//! timeout, after which the worker is killed.
+
+use std::io::{Read, Write};
+use std::path::{Path, PathBuf};
+use std::process::{Child, ChildStdin, ChildStdout, Command, Stdio};
+use std::time::Duration;
+
+use rustix::event::{PollFd, PollFlags, Timespec, poll};
+
+use super::affinity::Pinned;
+use super::{Backend, FmuError, Setup, Value};
+
+/// The worker script, relative to the project root.
+const WORKER: &str = "harness/python/fmpy_worker.py";
+/// How long the worker may take to start and to initialize the FMU.
+const STARTUP_TIMEOUT: Duration = Duration::from_secs(60);
+/// How long the worker may take to quit before it is killed.
+const QUIT_TIMEOUT: Duration = Duration::from_secs(5);
+/// The worker's standard error, in its scratch folder.
+const STDERR_LOG: &str = "worker-stderr.log";
+/// How much of the worker's standard error an error keeps.
+const STDERR_TAIL_BYTES: usize = 2000;
+
+/// The project root this harness was built from (the worker script and the
+/// pinned requirements live there).
+pub fn project_root() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .parent()
+        .expect("the harness crate sits in the project root")
+        .to_path_buf()
+}
+
+/// A running fmpy worker with its FMU initialized.
+///
+/// The worker gets a scratch folder of its own as `TMPDIR` (fmpy unpacks
+/// the FMU there) with its standard error log in it; the folder is removed
+/// when the worker is dropped, also after a crash or a kill, when the
+/// worker itself could not clean up.
+pub struct Worker {
+    child: Child,
+    stdin: ChildStdin,
+    stdout: ChildStdout,
+    step_timeout: Duration,
+    frame: Vec<u8>,
+    reply: Vec<u8>,
+    // Dropped after the worker has exited (see `Drop`).
+    _pinned: Pinned,
+    scratch: tempfile::TempDir,
+}
+
+impl Worker {
+    /// Starts `python` on the worker script, checks it has fmpy and
+    /// initializes the FMU of `setup`, returning the worker and the
+    /// outputs at the start time.
+    ///
+    /// # Errors
+    ///
+    /// When the interpreter cannot be started, has no fmpy, or the FMU
+    /// fails to load or initialize (the worker's message, or its crash).
+    pub fn start(
+        python: &Path,
+        setup: &Setup,
+        step_timeout: Duration,
+    ) -> Result<(Self, Vec<f64>), FmuError> {
+        let fail = |reason: String| FmuError::Worker {
+            file: setup.fmu.clone(),
+            reason,
+        };
+        let scratch = tempfile::Builder::new()
+            .prefix("settle-fmpy-worker-")
+            .tempdir()
+            .map_err(|e| fail(format!("cannot make the worker's scratch folder: {e}")))?;
+        let stderr = std::fs::File::create(scratch.path().join(STDERR_LOG))
+            .map_err(|e| fail(format!("cannot make the worker's log file: {e}")))?;
+        let mut child = Command::new(python)
+            .arg("-u")
+            .arg(project_root().join(WORKER))
+            .env("TMPDIR", scratch.path())
+            .stdin(Stdio::piped())
+            .stdout(Stdio::piped())
+            .stderr(stderr)
+            .spawn()
+            .map_err(|e| fail(format!("cannot start {}: {e}", python.display())))?;
+        let (stdin, stdout) = (
+            child.stdin.take().expect("piped"),
+            child.stdout.take().expect("piped"),
+        );
+        let mut worker = Worker {
+            _pinned: Pinned::together(&child),
+            child,
+            stdin,
+            stdout,
+            step_timeout,
+            frame: Vec::new(),
+            reply: Vec::new(),
+            scratch,
+        };
+        worker.expect_ready().map_err(&fail)?;
+        let initial = worker.initialize(setup).map_err(&fail)?;
+        Ok((worker, initial))
+    }
+
+    /// Reads the worker's `R`eady frame.
+    fn expect_ready(&mut self) -> Result<(), String> {
+        match self.receive(STARTUP_TIMEOUT, "starting")? {
+            b'R' => Ok(()),
+            b'E' => Err(self.error_text()),
+            tag => Err(format!(
+                "the worker sent frame {:?} instead of ready",
+                tag as char
+            )),
+        }
+    }
+
+    /// Sends `I`nit and reads the initial outputs.
+    fn initialize(&mut self, setup: &Setup) -> Result<Vec<f64>, String> {
+        let message = init_message(setup).to_string();
+        self.frame.clear();
+        self.frame.push(b'I');
+        self.frame.extend_from_slice(message.as_bytes());
+        self.send()?;
+        let mut outputs = vec![0.0; setup.outputs.len()];
+        self.values(STARTUP_TIMEOUT, "initializing the FMU", &mut outputs)?;
+        Ok(outputs)
+    }
+
+    /// Writes `self.frame` with its length prefix.
+    fn send(&mut self) -> Result<(), String> {
+        let length = u32::try_from(self.frame.len()).map_err(|_| "frame too long".to_string())?;
+        let mut bytes = Vec::with_capacity(4 + self.frame.len());
+        bytes.extend_from_slice(&length.to_le_bytes());
+        bytes.extend_from_slice(&self.frame);
+        self.stdin
+            .write_all(&bytes)
+            .and_then(|()| self.stdin.flush())
+            .map_err(|e| self.died(&format!("writing to it failed ({e})")))
+    }
+
+    /// Waits up to `timeout` for a frame, reads it into `self.reply` and
+    /// returns its tag (the body is [`Worker::body`]). `doing` names what the worker was asked.
+    fn receive(&mut self, timeout: Duration, doing: &str) -> Result<u8, String> {
+        if !self.readable_within(timeout)? {
+            self.kill();
+            return Err(format!(
+                "the worker did not answer within {} s while {doing}; it was stopped",
+                timeout.as_secs_f64()
+            ));
+        }
+        let mut header = [0u8; 4];
+        self.stdout
+            .read_exact(&mut header)
+            .map_err(|_| self.died(doing))?;
+        let length = u32::from_le_bytes(header) as usize;
+        if length == 0 {
+            return Err("the worker sent an empty frame".to_string());
+        }
+        self.reply.resize(length, 0);
+        self.stdout
+            .read_exact(&mut self.reply)
+            .map_err(|_| self.died(doing))?;
+        Ok(self.reply[0])
+    }
+
+    /// Reads a `V` frame of `out.len()` values into `out`.
+    fn values(&mut self, timeout: Duration, doing: &str, out: &mut [f64]) -> Result<(), String> {
+        match self.receive(timeout, doing)? {
+            b'V' if self.body().len() == 8 * out.len() => {
+                for (x, bytes) in out.iter_mut().zip(self.body().chunks_exact(8)) {
+                    *x = f64::from_le_bytes(bytes.try_into().expect("8 bytes"));
+                }
+                Ok(())
+            }
+            b'V' => Err(format!(
+                "the worker sent {} bytes of values, expected {}",
+                self.body().len(),
+                8 * out.len()
+            )),
+            b'E' => Err(self.error_text()),
+            tag => Err(format!(
+                "the worker sent frame {:?} while {doing}",
+                tag as char
+            )),
+        }
+    }
+
+    /// Whether the worker's output is readable within `timeout`.
+    fn readable_within(&self, timeout: Duration) -> Result<bool, String> {
+        let timeout = Timespec {
+            tv_sec: timeout.as_secs() as _,
+            tv_nsec: timeout.subsec_nanos().into(),
+        };
+        loop {
+            let mut fds = [PollFd::new(&self.stdout, PollFlags::IN)];
+            match poll(&mut fds, Some(&timeout)) {
+                Ok(n) => return Ok(n > 0),
+                Err(rustix::io::Errno::INTR) => {}
+                Err(e) => return Err(format!("waiting for the worker failed: {e}")),
+            }
+        }
+    }
+
+    /// The body of the last frame received.
+    fn body(&self) -> &[u8] {
+        &self.reply[1..]
+    }
+
+    /// The text of an `E` frame.
+    fn error_text(&self) -> String {
+        format!("fmpy: {}", String::from_utf8_lossy(self.body()))
+    }
+
+    /// Why the worker stopped talking: its exit status and last words.
+    fn died(&mut self, doing: &str) -> String {
+        let status = self.child.wait().map_or_else(
+            |e| format!("could not be waited for ({e})"),
+            |s| s.to_string(),
+        );
+        format!(
+            "the fmpy worker died while {doing} ({status}); the end of its standard error: {}",
+            self.stderr_tail()
+        )
+    }
+
+    /// The last [`STDERR_TAIL_BYTES`] of the worker's standard error.
+    fn stderr_tail(&self) -> String {
+        let text = std::fs::read(self.scratch.path().join(STDERR_LOG)).unwrap_or_default();
+        let start = text.len().saturating_sub(STDERR_TAIL_BYTES);
+        let tail = String::from_utf8_lossy(&text[start..]).trim().to_string();
+        if tail.is_empty() {
+            "(nothing)".into()
+        } else {
+            tail
+        }
+    }
+
+    fn kill(&mut self) {
+        let _ = self.child.kill();
+        let _ = self.child.wait();
+    }
+
+    /// The worker's process id (for tests that kill it).
+    pub fn pid(&self) -> u32 {
+        self.child.id()
+    }
+}
+
+impl Backend for Worker {
+    fn step(
+        &mut self,
+        t_s: f64,
+        h_s: f64,
+        inputs: &[f64],
+        outputs: &mut [f64],
+    ) -> Result<(), String> {
+        self.frame.clear();
+        self.frame.push(b'S');
+        for x in [t_s, h_s].iter().chain(inputs) {
+            self.frame.extend_from_slice(&x.to_le_bytes());
+        }
+        self.send()?;
+        let doing = format!("stepping from t = {t_s} s");
+        self.values(self.step_timeout, &doing, outputs)
+    }
+}
+
+impl Drop for Worker {
+    /// Asks the worker to terminate the FMU and quit; kills it if it does
+    /// not within [`QUIT_TIMEOUT`].
+    fn drop(&mut self) {
+        if matches!(self.child.try_wait(), Ok(Some(_))) {
+            return;
+        }
+        self.frame.clear();
+        self.frame.push(b'Q');
+        if self.send().is_ok() && self.receive(QUIT_TIMEOUT, "quitting").is_ok() {
+            let _ = self.child.wait();
+        } else {
+            self.kill();
+        }
+    }
+}
+
+/// The `I`nit frame's JSON body.
+fn init_message(setup: &Setup) -> serde_json::Value {
+    let of_type = |pick: fn(&Value) -> Option<serde_json::Value>| {
+        setup
+            .values
+            .iter()
+            .filter_map(|(vr, v)| pick(v).map(|v| serde_json::json!([vr, v])))
+            .collect::<Vec<_>>()
+    };
+    serde_json::json!({
+        "fmu": setup.fmu,
+        "instance": setup.instance,
+        "start_time_s": setup.start_time_s,
+        "real": of_type(|v| if let Value::Real(x) = v { Some((*x).into()) } else { None }),
+        "integer": of_type(|v| if let Value::Integer(i) = v { Some((*i).into()) } else { None }),
+        "boolean": of_type(|v| if let Value::Boolean(b) = v { Some((*b).into()) } else { None }),
+        "string": of_type(|v| if let Value::String(s) = v { Some(s.clone().into()) } else { None }),
+        "inputs": setup.inputs,
+        "outputs": setup.outputs,
+    })
+}

@@ -1,0 +1,508 @@
+//! FMUs as plants: settle's exported plants through fmpy and natively
+//! against the plants themselves, a third-party (pythonfmu) FMU, and every
+//! way an FMU can be bad or fail.
+
+use std::io::Write;
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+use crate::{Workdir, assert_exit, payloads, python_check, text};
+
+/// The project root.
+fn root() -> &'static Path {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+}
+
+/// A bundled scenario file.
+fn bundled(name: &str) -> String {
+    root()
+        .join("scenarios")
+        .join(format!("{name}.toml"))
+        .display()
+        .to_string()
+}
+
+/// The project's Python (the pinned venv, with fmpy and pythonfmu).
+fn python() -> PathBuf {
+    harness::pyenv::python(root()).expect("the project's Python environment")
+}
+
+/// The `/plant/state` messages of a run, parsed.
+fn states(file: &Path) -> Vec<serde_json::Map<String, serde_json::Value>> {
+    payloads(file)["/plant/state"]
+        .iter()
+        .map(|(_, data)| serde_json::from_slice(data).unwrap())
+        .collect()
+}
+
+/// The largest relative deviation, port by port and element by element,
+/// of the FMU run `fmu`'s ports from the native run `native`'s (the FMU
+/// maps a subset of the plant's ports; each must be in `native`).
+fn max_relative_deviation(native: &Path, fmu: &Path) -> f64 {
+    let (a, b) = (states(native), states(fmu));
+    assert_eq!(a.len(), b.len(), "different numbers of ticks");
+    assert!(
+        b[0].contains_key("q") && b[0].contains_key("theta"),
+        "{:?}",
+        b[0]
+    );
+    let mut worst = 0.0_f64;
+    for (y, x) in b.iter().zip(&a) {
+        for (port, ys) in y {
+            let xs = x.get(port).unwrap_or_else(|| panic!("no port {port}"));
+            for (u, v) in xs.as_array().unwrap().iter().zip(ys.as_array().unwrap()) {
+                let (u, v) = (u.as_f64().unwrap(), v.as_f64().unwrap());
+                let scale = u.abs().max(v.abs()).max(1e-12);
+                worst = worst.max((u - v).abs() / scale);
+            }
+        }
+    }
+    worst
+}
+
+/// Runs `scenario` into `out` in `w`, expecting exit code `code`; returns stdout.
+fn run(w: &Workdir, scenario: &str, out: &str, code: i32) -> String {
+    let output = w.scenario(&["run", scenario, "--out", out, "--json"]);
+    assert_exit(&output, code);
+    text(&output).0
+}
+
+/// Runs the bundled scenario `plant` (a plant settle builds) and `fmpy`
+/// and `native` (its plant exported as an FMU, on either backend), and
+/// checks that the FMU runs follow the plant's trajectory; returns the
+/// plant run's recording.
+fn assert_fmus_follow(w: &Workdir, plant: &str, fmpy: &str, native: &str) -> PathBuf {
+    run(w, &bundled(plant), "plant.mcap", 0);
+    run(w, &bundled(fmpy), "fmpy.mcap", 0);
+    run(w, &bundled(native), "native.mcap", 0);
+    let plant = w.path().join("plant.mcap");
+    for fmu in ["fmpy.mcap", "native.mcap"] {
+        let deviation = max_relative_deviation(&plant, &w.path().join(fmu));
+        assert!(
+            deviation <= 1e-9,
+            "{fmu}: max relative deviation {deviation:e}"
+        );
+    }
+    plant
+}
+
+#[test]
+fn the_flexible_joint_its_fmu_through_fmpy_and_natively_give_the_same_trajectory() {
+    let w = Workdir::new();
+    let plant = assert_fmus_follow(
+        &w,
+        "pd_step_flexible_joint",
+        "fmu_flexible_joint_fmpy",
+        "fmu_flexible_joint_native",
+    );
+    // Not trivially equal: the joint moved.
+    let last = states(&plant).pop().unwrap();
+    assert!(last["q"][0].as_f64().unwrap() > 0.9, "{last:?}");
+}
+
+#[test]
+fn the_rapier_arm_its_fmu_through_fmpy_and_natively_give_the_same_trajectory() {
+    let w = Workdir::new();
+    let plant = assert_fmus_follow(
+        &w,
+        "rapier_ur16e_zero_g_joint_move",
+        "fmu_rapier_ur16e_fmpy",
+        "fmu_rapier_ur16e_native",
+    );
+    let last = states(&plant).pop().unwrap();
+    assert!(
+        (last["q"][0].as_f64().unwrap() - 0.8).abs() < 0.05,
+        "{last:?}"
+    );
+}
+
+/// Exports `scenario`'s plant to `out` in `w` with `scenario fmu export`.
+fn export(w: &Workdir, scenario: &str, out: &str) -> PathBuf {
+    assert_exit(&w.scenario(&["fmu", "export", scenario, "--out", out]), 0);
+    w.path().join(out)
+}
+
+/// `tests/python/check_fmu.py`'s JSON: fmpy's validation, then
+/// `simulate_fmu` with constant inputs.
+fn fmpy_simulates(
+    fmu: &Path,
+    steps: u32,
+    step_s: f64,
+    inputs: &[&str],
+    outputs: &str,
+) -> serde_json::Value {
+    let mut command = Command::new(python());
+    command
+        .arg(root().join("tests/python/check_fmu.py"))
+        .arg(fmu)
+        .args(["--steps", &steps.to_string(), "--step", &step_s.to_string()]);
+    for input in inputs {
+        command.args(["--input", input]);
+    }
+    let output = command.args(["--outputs", outputs]).output().unwrap();
+    let (out, err) = text(&output);
+    assert_eq!(output.status.code(), Some(0), "{out}\n{err}");
+    serde_json::from_str(&out).unwrap_or_else(|e| panic!("{e}: {out}"))
+}
+
+#[test]
+fn fmpy_validates_and_simulates_the_exported_flexible_joint_as_the_physics_says() {
+    let w = Workdir::new();
+    let fmu = export(&w, &bundled("pd_step_flexible_joint"), "joint.fmu");
+    // τ = 1 N·m on the free joint (J = 0.5, I = 2 kg·m², K = 2000 N·m/rad):
+    // the two inertias accelerate together, q(t) ≈ τ t² / (2 (J + I)), with
+    // a transmission wobble of order τ I /(K (J + I)) ≈ 4e-4 rad.
+    let result = fmpy_simulates(&fmu, 1000, 1e-3, &["tau[0]=1"], "q[0],theta[0]");
+    let time = result["time"].as_array().unwrap();
+    let q = result["q[0]"].as_array().unwrap();
+    let (t, q) = (
+        time.last().unwrap().as_f64().unwrap(),
+        q.last().unwrap().as_f64().unwrap(),
+    );
+    assert!((t - 1.0).abs() < 1e-9, "t = {t}");
+    let rigid = t * t / (2.0 * 2.5);
+    assert!((q - rigid).abs() < 1e-3, "q(1 s) = {q}, rigid {rigid}");
+}
+
+#[test]
+fn fmpy_validates_and_simulates_the_exported_rapier_arm() {
+    let w = Workdir::new();
+    let fmu = export(
+        &w,
+        &root()
+            .join("scenarios/plants/ur16e_zero_g.toml")
+            .display()
+            .to_string(),
+        "arm.fmu",
+    );
+    // Gravity off, no torque: the arm stays where it starts.
+    let result = fmpy_simulates(&fmu, 400, 2.5e-4, &["tau[0]=0"], "q[1],q[2]");
+    let q1 = result["q[1]"].as_array().unwrap();
+    assert_eq!(q1.len(), 401);
+    for q in q1 {
+        assert!((q.as_f64().unwrap() + 1.2).abs() < 1e-9, "{q}");
+    }
+}
+
+/// `SpringDamper.fmu`, built by pythonfmu from `tests/fmu/spring_damper.py`.
+fn spring_damper(w: &Workdir) -> PathBuf {
+    let output = Command::new(python())
+        .arg(root().join("tests/python/build_test_fmus.py"))
+        .arg(w.path().join("fmus"))
+        .output()
+        .unwrap();
+    let (out, err) = text(&output);
+    assert_eq!(output.status.code(), Some(0), "{out}\n{err}");
+    PathBuf::from(out.lines().next().expect("the FMU's path"))
+}
+
+/// A PD law on the pythonfmu mass–spring–damper (m = 1 kg, k = 100 N/m,
+/// c = 2 N·s/m), the mass's position standing in for both angles.
+fn spring_scenario(fmu: &Path, backend: &str, duration_s: f64, extra: &str) -> String {
+    format!(
+        r#"
+name = "spring"
+duration_s = {duration_s}
+
+[timing]
+step_s = 0.001
+
+[plant]
+kind = "fmu"
+file = "{}"
+backend = "{backend}"
+{extra}
+inputs = {{ tau = ["force"] }}
+outputs = {{ q = ["x"], theta = ["x"], thetad = ["v"] }}
+start = {{ mass_kg = 1.0, stiffness_n_per_m = 100.0, damping_ns_per_m = 2.0 }}
+
+[controller]
+kind = "pd"
+kp = 300.0
+kd = 20.0
+
+[reference]
+kind = "step"
+from = [0.0]
+to = [0.1]
+start_s = 0.0
+
+[score]
+signal = "/plant/state.q[0]"
+"#,
+        fmu.display()
+    )
+}
+
+#[test]
+fn a_pythonfmu_fmu_runs_through_fmpy_and_settles_where_the_physics_says() {
+    let w = Workdir::new();
+    let fmu = spring_damper(&w);
+    w.write("spring.toml", &spring_scenario(&fmu, "fmpy", 3.0, ""));
+    run(&w, "spring.toml", "run.mcap", 0);
+    // PD force kp (r − x) − kd v against the spring k x: at rest,
+    // x = kp r / (kp + k) = 0.075 m.
+    let x = states(&w.path().join("run.mcap")).pop().unwrap()["q"][0]
+        .as_f64()
+        .unwrap();
+    assert!((x - 0.075).abs() < 1e-4, "x = {x}");
+}
+
+#[test]
+fn the_fmpy_worker_keeps_to_its_protocol_when_misused_and_when_the_fmu_fails() {
+    // The harness side of the protocol played by a Python driver, so that
+    // each frame the harness never sends is tried too.
+    let w = Workdir::new();
+    let fmu = spring_damper(&w);
+    let output = Command::new(python())
+        .arg(root().join("tests/python/check_fmpy_worker.py"))
+        .arg(&fmu)
+        .output()
+        .unwrap();
+    let (out, err) = text(&output);
+    let report: serde_json::Value =
+        serde_json::from_str(&out).unwrap_or_else(|e| panic!("{e}: {out}\n{err}"));
+    let checks = report["checks"].as_object().unwrap();
+    assert!(checks.len() >= 6, "{report:#}");
+    for (name, result) in checks {
+        assert_eq!(result, "ok", "{name}: {report:#}");
+    }
+    assert_eq!(output.status.code(), Some(0), "{report:#}\n{err}");
+}
+
+#[test]
+fn the_native_backend_refuses_a_pythonfmu_fmu_and_says_to_use_fmpy() {
+    let w = Workdir::new();
+    let fmu = spring_damper(&w);
+    w.write("spring.toml", &spring_scenario(&fmu, "native", 1.0, ""));
+    let output = w.scenario(&["run", "spring.toml", "--out", "run.mcap"]);
+    assert_exit(&output, 2);
+    let err = text(&output).1;
+    assert!(
+        err.contains("plant.backend") && err.contains("PythonFMU") && err.contains("fmpy"),
+        "{err}"
+    );
+}
+
+#[test]
+fn a_mapping_that_names_an_absent_variable_is_refused_with_close_matches() {
+    let w = Workdir::new();
+    let fmu = spring_damper(&w);
+    let scenario =
+        spring_scenario(&fmu, "fmpy", 1.0, "").replace(r#"thetad = ["v"]"#, r#"thetad = ["vv"]"#);
+    w.write("spring.toml", &scenario);
+    let output = w.scenario(&["run", "spring.toml", "--out", "run.mcap"]);
+    assert_exit(&output, 2);
+    let err = text(&output).1;
+    assert!(err.contains("spring.toml:"), "{err}");
+    assert!(err.contains("plant.outputs.thetad"), "{err}");
+    assert!(
+        err.contains(r#"no variable "vv""#) && err.contains(r#""v""#),
+        "{err}"
+    );
+    assert!(!w.path().join("run.mcap").exists());
+}
+
+/// Runs `scenario` expecting a failed run whose reason contains every one
+/// of `reason`, and checks the recording with the independent reader.
+fn fails_readably(w: &Workdir, scenario: &str, reason: &[&str]) -> serde_json::Value {
+    let out = run(w, scenario, "run.mcap", 1);
+    let report: serde_json::Value = serde_json::from_str(out.trim()).unwrap();
+    assert_eq!(report["outcome"], "failed", "{report:#}");
+    let why = report["failure"]["reason"].as_str().unwrap();
+    for part in reason {
+        assert!(why.contains(part), "reason {why:?} lacks {part:?}");
+    }
+    let check = python_check(&w.path().join("run.mcap"), false);
+    assert_eq!(
+        check["metadata"]["outcome"]["status"], "failed",
+        "{check:#}"
+    );
+    report
+}
+
+#[test]
+fn an_fmu_error_status_fails_the_run_at_its_time_on_both_backends() {
+    // RK4 on a joint this stiff (ω·h ≈ 400) blows up within a few steps:
+    // settle's own FMU then returns fmi2Error from fmi2DoStep.
+    let w = Workdir::new();
+    let stiff = std::fs::read_to_string(bundled("pd_step_flexible_joint"))
+        .unwrap()
+        .replace(
+            "stiffness_nm_per_rad = 2000.0",
+            "stiffness_nm_per_rad = 1e12",
+        );
+    // The master's divergence check would stop the run first.
+    let limits = "[limits]\nmax_abs_output = 1.7e308\n\n[timing]";
+    w.write("stiff.toml", &stiff);
+    for backend in ["native", "fmpy"] {
+        let fmu_scenario = std::fs::read_to_string(bundled("fmu_flexible_joint_native"))
+            .unwrap()
+            .replace("pd_step_flexible_joint.toml", "stiff.toml")
+            .replace(
+                r#"backend = "native""#,
+                &format!(r#"backend = "{backend}""#),
+            )
+            .replace("[timing]", limits);
+        w.write("fmu.toml", &fmu_scenario);
+        let report = fails_readably(&w, "fmu.toml", &["fmi2DoStep", "fmi2Error", "not finite"]);
+        // The step reference, and with it the torque, starts at 0.1 s.
+        let t = report["failure"]["t_s"].as_f64().unwrap();
+        assert!(t > 0.1 && t < 0.2, "{report:#}");
+        std::fs::remove_file(w.path().join("run.mcap")).unwrap();
+    }
+}
+
+#[test]
+fn a_fatal_python_exception_in_the_fmu_fails_the_run() {
+    let w = Workdir::new();
+    let fmu = spring_damper(&w);
+    let scenario = spring_scenario(&fmu, "fmpy", 1.0, "").replace(
+        "damping_ns_per_m = 2.0",
+        "damping_ns_per_m = 2.0, fail_at_s = 0.5",
+    );
+    w.write("spring.toml", &scenario);
+    let report = fails_readably(&w, "spring.toml", &["fmi2DoStep", "fmi2Fatal"]);
+    let t = report["failure"]["t_s"].as_f64().unwrap();
+    assert!((t - 0.5).abs() < 2e-3, "failed at {t}");
+}
+
+#[test]
+fn a_worker_killed_mid_run_fails_that_run_and_the_next_scenario_still_runs() {
+    let w = Workdir::new();
+    let fmu = spring_damper(&w);
+    let crash = spring_scenario(&fmu, "fmpy", 1.0, "")
+        .replace(
+            "damping_ns_per_m = 2.0",
+            "damping_ns_per_m = 2.0, crash_at_s = 0.3",
+        )
+        .replace(r#"name = "spring""#, r#"name = "crash""#);
+    w.write("crash.toml", &crash);
+    w.write("fine.toml", &spring_scenario(&fmu, "fmpy", 0.5, ""));
+    let output = w.scenario(&["run", "crash.toml", "fine.toml", "--runs-dir", "runs"]);
+    assert_exit(&output, 1);
+    let (out, err) = text(&output);
+    assert!(
+        err.contains("worker died") && err.contains("signal: 9"),
+        "{out}\n{err}"
+    );
+    assert!(out.contains("crash") && out.contains("FAILED"), "{out}");
+    assert!(out.contains("spring") && out.contains("completed"), "{out}");
+    let mut recordings: Vec<_> = std::fs::read_dir(w.path().join("runs"))
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .collect();
+    recordings.sort();
+    assert_eq!(recordings.len(), 2, "{recordings:?}");
+    for file in recordings {
+        python_check(&file, false);
+    }
+}
+
+#[test]
+fn a_step_that_hangs_past_the_timeout_fails_the_run() {
+    let w = Workdir::new();
+    let fmu = spring_damper(&w);
+    let scenario = spring_scenario(&fmu, "fmpy", 1.0, "step_timeout_s = 1.0").replace(
+        "damping_ns_per_m = 2.0",
+        "damping_ns_per_m = 2.0, hang_at_s = 0.2",
+    );
+    w.write("spring.toml", &scenario);
+    let started = std::time::Instant::now();
+    fails_readably(&w, "spring.toml", &["did not answer within 1 s"]);
+    assert!(started.elapsed().as_secs() < 30);
+}
+
+/// Writes a zip of `entries` at `path`.
+fn zip(path: &Path, entries: &[(&str, &[u8])]) {
+    let mut zip = zip::ZipWriter::new(std::fs::File::create(path).unwrap());
+    for (name, bytes) in entries {
+        zip.start_file(*name, zip::write::SimpleFileOptions::default())
+            .unwrap();
+        zip.write_all(bytes).unwrap();
+    }
+    zip.finish().unwrap();
+}
+
+/// settle's exported joint FMU, its entries rewritten by `edit`.
+fn doctored(w: &Workdir, edit: impl Fn(&str, Vec<u8>) -> Vec<(String, Vec<u8>)>) -> PathBuf {
+    let good = export(w, &bundled("pd_step_flexible_joint"), "good.fmu");
+    let mut archive = zip::ZipArchive::new(std::fs::File::open(&good).unwrap()).unwrap();
+    let mut entries = Vec::new();
+    for i in 0..archive.len() {
+        let mut file = archive.by_index(i).unwrap();
+        let name = file.name().unwrap().to_string();
+        let mut bytes = Vec::new();
+        std::io::Read::read_to_end(&mut file, &mut bytes).unwrap();
+        entries.extend(edit(&name, bytes));
+    }
+    let path = w.path().join("bad.fmu");
+    let borrowed: Vec<(&str, &[u8])> = entries
+        .iter()
+        .map(|(n, b)| (n.as_str(), b.as_slice()))
+        .collect();
+    zip(&path, &borrowed);
+    path
+}
+
+/// The FMU joint scenario on the FMU file `fmu`, by `backend`.
+fn joint_on(fmu: &Path, backend: &str) -> String {
+    std::fs::read_to_string(bundled("fmu_flexible_joint_native"))
+        .unwrap()
+        .replace(
+            r#"export = "pd_step_flexible_joint.toml""#,
+            &format!(r#"file = "{}""#, fmu.display()),
+        )
+        .replace(
+            r#"backend = "native""#,
+            &format!(r#"backend = "{backend}""#),
+        )
+}
+
+#[test]
+fn an_archive_with_paths_that_leave_its_folder_fails_the_run_before_anything_is_written() {
+    let w = Workdir::new();
+    let bad = doctored(&w, |name, bytes| {
+        let mut out = vec![(name.to_string(), bytes)];
+        if name == "resources/plant.toml" {
+            out.push(("../../escaped.txt".to_string(), b"zip-slip".to_vec()));
+        }
+        out
+    });
+    for backend in ["native", "fmpy"] {
+        w.write("bad.toml", &joint_on(&bad, backend));
+        fails_readably(&w, "bad.toml", &["../../escaped.txt", "outside"]);
+        std::fs::remove_file(w.path().join("run.mcap")).unwrap();
+    }
+    let escaped = std::env::temp_dir().join("escaped.txt");
+    assert!(!escaped.exists() || std::fs::read(&escaped).unwrap() != b"zip-slip");
+}
+
+#[test]
+fn an_fmu_without_a_binary_for_this_platform_fails_the_run_and_names_what_it_has() {
+    let w = Workdir::new();
+    let bad = doctored(&w, |name, bytes| {
+        let name = name.replace(
+            "binaries/linux64/settle_fmu.so",
+            "binaries/win64/settle_fmu.dll",
+        );
+        vec![(name, bytes)]
+    });
+    w.write("bad.toml", &joint_on(&bad, "native"));
+    fails_readably(&w, "bad.toml", &["binaries/linux64/settle_fmu.so", "win64"]);
+}
+
+#[test]
+fn exporting_a_plant_that_is_itself_an_fmu_is_refused() {
+    let w = Workdir::new();
+    let output = w.scenario(&[
+        "fmu",
+        "export",
+        &bundled("fmu_flexible_joint_native"),
+        "--out",
+        "x.fmu",
+    ]);
+    assert_exit(&output, 2);
+    assert!(text(&output).1.contains("an FMU already"));
+    assert!(!w.path().join("x.fmu").exists());
+}
