@@ -270,6 +270,59 @@ fn the_fmpy_worker_keeps_to_its_protocol_when_misused_and_when_the_fmu_fails() {
     assert_eq!(output.status.code(), Some(0), "{report:#}\n{err}");
 }
 
+/// `SpringDamperC.fmu`, a third-party-style FMU in C (`bench/c_fmu/`),
+/// compiled with gcc against fmpy's FMI headers.
+fn spring_damper_c(w: &Workdir) -> PathBuf {
+    let output = Command::new(python())
+        .arg(root().join("bench/build_c_fmu.py"))
+        .arg(w.path().join("c"))
+        .output()
+        .unwrap();
+    let (out, err) = text(&output);
+    assert_eq!(output.status.code(), Some(0), "{out}\n{err}");
+    PathBuf::from(out.lines().next().expect("the FMU's path"))
+}
+
+#[test]
+fn a_c_fmu_gives_the_same_run_on_both_backends_and_settles_where_the_physics_says() {
+    let w = Workdir::new();
+    let fmu = spring_damper_c(&w);
+    for backend in ["native", "fmpy"] {
+        w.write(
+            &format!("{backend}.toml"),
+            &spring_scenario(&fmu, backend, 3.0, ""),
+        );
+        run(
+            &w,
+            &format!("{backend}.toml"),
+            &format!("{backend}.mcap"),
+            0,
+        );
+    }
+    let (native, fmpy) = (w.path().join("native.mcap"), w.path().join("fmpy.mcap"));
+    assert_eq!(max_relative_deviation(&native, &fmpy), 0.0);
+    let x = states(&native).pop().unwrap()["q"][0].as_f64().unwrap();
+    assert!((x - 0.075).abs() < 1e-4, "x = {x}");
+}
+
+#[test]
+fn the_native_backend_shows_an_fmus_formatted_log_when_it_refuses_to_start() {
+    let w = Workdir::new();
+    let fmu = spring_damper_c(&w);
+    let scenario =
+        spring_scenario(&fmu, "native", 1.0, "").replace("mass_kg = 1.0", "mass_kg = 0.0");
+    w.write("c.toml", &scenario);
+    // The printf arguments are formatted (`%g` of 0), not left as `%g`.
+    fails_readably(
+        &w,
+        "c.toml",
+        &[
+            "fmi2ExitInitializationMode",
+            "mass_kg = 0: must be positive",
+        ],
+    );
+}
+
 #[test]
 fn the_native_backend_refuses_a_pythonfmu_fmu_and_says_to_use_fmpy() {
     let w = Workdir::new();

@@ -27,14 +27,32 @@ struct LogSink(Mutex<Vec<String>>);
 impl LogSink {
     /// Takes the messages, joined for an error text.
     fn drain(&self) -> String {
-        let mut messages = self
-            .0
-            .lock()
-            .unwrap_or_else(std::sync::PoisonError::into_inner);
+        let mut messages = self.0.lock().unwrap_or_else(std::sync::PoisonError::into_inner);
         let text = messages.join("; ");
         messages.clear();
         text
     }
+}
+
+/// The component environment the C logger shim (`csrc/fmi2_logger.c`)
+/// is given: where it sends each formatted message.
+#[repr(C)]
+struct LogEnvironment {
+    sink: unsafe extern "C" fn(*mut c_void, fmi2Status, fmi2String, fmi2String),
+    data: *mut c_void,
+}
+
+unsafe extern "C" {
+    /// The logger callback: formats the printf-style message and calls the
+    /// environment's sink with the text.
+    fn settle_fmi2_logger(
+        env: fmi2ComponentEnvironment,
+        instance: fmi2String,
+        status: fmi2Status,
+        category: fmi2String,
+        message: fmi2String,
+        ...
+    );
 }
 
 /// The FMU's functions, copied out of the library (valid while it is loaded).
@@ -60,13 +78,15 @@ pub struct Native {
     component: fmi2Component,
     inputs: Vec<fmi2ValueReference>,
     outputs: Vec<fmi2ValueReference>,
-    /// Set once a call returned `fmi2Fatal`: then no function may be
-    /// called on the instance any more, not even `fmi2FreeInstance`.
-    fatal: Cell<bool>,
+    /// The worst status a call returned: after `fmi2Error` the instance
+    /// may only be freed (no `fmi2Terminate`), after `fmi2Fatal` not even
+    /// that (FMI 2.0 §2.1.3).
+    worst: Cell<fmi2Status>,
     // Dropped after the instance is freed (see `Drop`): the callbacks and
     // log the FMU may still point at, the library (unloaded in `Drop`),
     // the unpacked folder.
     _callbacks: Box<fmi2CallbackFunctions>,
+    _environment: Box<LogEnvironment>,
     log: Box<LogSink>,
     library: ManuallyDrop<Library>,
     _unpacked: Unpacked,
@@ -102,15 +122,18 @@ impl Native {
             .map_err(|e| load_error(format!("cannot load {}: {e}", binary.display())))?;
         let api = Api::load(&library).map_err(load_error)?;
         let log = Box::<LogSink>::default();
+        let environment = Box::new(LogEnvironment {
+            sink: log_message,
+            data: std::ptr::from_ref::<LogSink>(&log).cast_mut().cast(),
+        });
         let callbacks = Box::new(fmi2CallbackFunctions {
-            // SAFETY: see `log_message`.
-            logger: Some(unsafe {
-                std::mem::transmute::<LogFn, fmi2CallbackLogger>(log_message as LogFn)
-            }),
+            logger: Some(settle_fmi2_logger),
             allocate_memory: Some(allocate),
             free_memory: Some(free),
             step_finished: None,
-            component_environment: std::ptr::from_ref::<LogSink>(&log).cast_mut().cast(),
+            component_environment: std::ptr::from_ref::<LogEnvironment>(&environment)
+                .cast_mut()
+                .cast(),
         });
         let c_string =
             |s: &str| CString::new(s).map_err(|_| load_error(format!("{s:?} has a NUL")));
@@ -144,8 +167,9 @@ impl Native {
             component,
             inputs: setup.inputs.clone(),
             outputs: setup.outputs.clone(),
-            fatal: Cell::new(false),
+            worst: Cell::new(FMI2_OK),
             _callbacks: callbacks,
+            _environment: environment,
             log,
             library: ManuallyDrop::new(library),
             _unpacked: unpacked,
@@ -217,9 +241,7 @@ impl Native {
         if status == FMI2_OK || status == FMI2_WARNING {
             return Ok(());
         }
-        if status == FMI2_FATAL {
-            self.fatal.set(true);
-        }
+        self.worst.set(self.worst.get().max(status));
         let logged = self.log.drain();
         let logged = if logged.is_empty() {
             String::new()
@@ -255,7 +277,8 @@ impl Backend for Native {
 
 impl Drop for Native {
     fn drop(&mut self) {
-        if self.fatal.get() {
+        let worst = self.worst.get();
+        if worst >= FMI2_FATAL {
             // The FMU forbids any further call: its instance and library
             // are leaked rather than freed or unloaded under it.
             return;
@@ -263,7 +286,9 @@ impl Drop for Native {
         // SAFETY: the instance is live and freed exactly once, before the
         // library is unloaded, which nothing uses afterwards.
         unsafe {
-            (self.api.terminate)(self.component);
+            if worst < FMI2_ERROR {
+                (self.api.terminate)(self.component);
+            }
             (self.api.free_instance)(self.component);
             ManuallyDrop::drop(&mut self.library);
         }
@@ -308,35 +333,21 @@ impl Value {
     }
 }
 
-/// The logger's fixed arguments.
-type LogFn =
-    unsafe extern "C" fn(fmi2ComponentEnvironment, fmi2String, fmi2Status, fmi2String, fmi2String);
-
-/// Keeps a message the FMU logged, unformatted.
-///
-/// The C logger is variadic (the message is a printf format), which stable
-/// Rust cannot define; this function takes the five fixed arguments, which
-/// the x86-64 and AArch64 Linux calling conventions pass the same way for
-/// variadic and non-variadic calls, and ignores the rest, so `%` patterns
-/// stay in the text.
+/// Keeps a message the FMU logged, formatted by the C shim.
 unsafe extern "C" fn log_message(
-    env: fmi2ComponentEnvironment,
-    _instance: fmi2String,
+    data: *mut c_void,
     status: fmi2Status,
     category: fmi2String,
     message: fmi2String,
 ) {
-    if env.is_null() {
+    if data.is_null() {
         return;
     }
-    // SAFETY: `env` is the `LogSink` set as component environment, alive
-    // while the instance is; the strings are NUL-terminated or null.
+    // SAFETY: `data` is the instance's `LogSink`, alive while the instance
+    // is; the strings are NUL-terminated or null.
     let (sink, category, message) =
-        unsafe { (&*(env as *const LogSink), text(category), text(message)) };
-    let mut messages = sink
-        .0
-        .lock()
-        .unwrap_or_else(std::sync::PoisonError::into_inner);
+        unsafe { (&*data.cast::<LogSink>(), text(category), text(message)) };
+    let mut messages = sink.0.lock().unwrap_or_else(std::sync::PoisonError::into_inner);
     messages.push(format!("[{}] {category}: {message}", status_name(status)));
 }
 

@@ -51,10 +51,9 @@ impl Logger {
         }
     }
 
-    /// Reports `message` with `status` to the environment. The message is
-    /// passed as the format with every `%` doubled, and no arguments: a
-    /// host that formats it and one that shows it as it is (settle's native
-    /// host) both show the text.
+    /// Reports `message` with `status` to the environment: the message is
+    /// the printf format, with every `%` doubled, and there are no
+    /// arguments.
     pub fn log(&self, status: fmi2Status, message: &str) {
         let Some(callback) = self.callback else {
             return;
