@@ -115,8 +115,10 @@ impl Workcell {
                 }
             }
             for &face in &faces {
+                // The face lies bound·side from the base along its
+                // outward normal.
                 if let Contact::Face { bound, side, .. } = face
-                    && -bound * side <= reach
+                    && bound * side <= reach
                 {
                     pairs.push((j, face));
                 }
@@ -194,5 +196,48 @@ impl Workcell {
             }
         }
         gap
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The planar 2-link arm (links of 0.5 m and 0.4 m) with a sphere at
+    /// its tip, in a box whose faces lie 0.8 m and 2 m from the base.
+    fn workcell() -> Workcell {
+        Workcell {
+            robot: crate::robot::presets::planar_2link(),
+            tool_m: [0.0; 3],
+            robot_spheres: vec![LinkSphere {
+                link: 2,
+                along: 1.0,
+                radius_m: 0.1,
+            }],
+            obstacles: vec![],
+            workspace: Some(Aabb {
+                min_m: [-0.8, -2.0, f64::NEG_INFINITY],
+                max_m: [2.0, 0.8, f64::INFINITY],
+            }),
+            margin_m: 0.05,
+        }
+    }
+
+    #[test]
+    fn only_the_faces_a_sphere_can_reach_are_constraints() {
+        let cell = workcell();
+        let reach = cell.reach_m(&cell.robot_spheres[0]) + 0.1 + 0.05;
+        assert!(reach > 0.8 && reach < 2.0, "reach {reach}");
+        let faces: Vec<(usize, f64)> = cell
+            .pairs()
+            .into_iter()
+            .filter_map(|(_, c)| match c {
+                Contact::Face { axis, side, .. } => Some((axis, side)),
+                Contact::Obstacle(_) => None,
+            })
+            .collect();
+        // x ≥ −0.8 and y ≤ 0.8 are within reach; x ≤ 2 and y ≥ −2 are not.
+        assert_eq!(faces, [(0, -1.0), (1, 1.0)]);
+        assert_eq!(cell.len(), 2);
     }
 }
