@@ -116,6 +116,38 @@ fn under_model_mismatch_neuroadaptive_backstepping_beats_every_baseline() {
 }
 
 #[test]
+fn with_noisy_quantized_sensors_neuroadaptive_backstepping_still_beats_every_baseline() {
+    // A 20-bit encoder with 1e-4 rad of noise on both angles and 0.01 rad/s
+    // on both velocities: backstepping's gains and the adaptive law see
+    // the noise through q̇, θ̇ and r. The ranking and the 2× margin must hold,
+    // and the weights must not drift on the noise.
+    let sensors = "[sensors.encoder]\ncounts_per_rev = 1048576\nnoise_std_rad = 1e-4\n\n\
+                   [sensors.velocity]\nnoise_std_rad_per_s = 1e-2\n\n[reference]";
+    let w = Workdir::new();
+    let runs: Vec<Recording> = LAWS
+        .iter()
+        .map(|law| {
+            let text = std::fs::read_to_string(committed("ur16e", law, "mismatch"))
+                .unwrap()
+                .replace("[reference]", sensors);
+            let file = w.write(&format!("noisy_{law}.toml"), &text);
+            run(&w, &file, &format!("noisy_{law}"))
+        })
+        .collect();
+    let [pd, ct, bs, nn] = [0, 1, 2, 3].map(|i| rms_from(&runs[i], 0.95));
+    assert!(nn * 2.0 <= bs, "neuroadaptive {nn:e} vs backstepping {bs:e}");
+    assert!(nn < pd && nn < ct, "neuroadaptive {nn:e} vs PD {pd:e}, CT {ct:e}");
+    let clean = run(&w, &committed("ur16e", "nn", "mismatch"), "clean_nn");
+    for port in ["w1_norm", "w2_norm"] {
+        let (noisy, quiet) = (max_internal(&runs[3], port), max_internal(&clean, port));
+        assert!(
+            noisy.is_finite() && noisy <= 1.5 * quiet,
+            "{port}: {noisy} with noise, {quiet} without"
+        );
+    }
+}
+
+#[test]
 fn the_internal_signals_show_the_virtual_control_the_estimates_and_the_weight_norms() {
     let w = Workdir::new();
     let recording = run(&w, &committed("planar", "nn", "mismatch"), "nn");
