@@ -443,4 +443,11 @@ def main() -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    status = main()
+    # Leave without the interpreter's finalization: a PythonFMU FMU's
+    # binary, unloaded by fmi2FreeInstance, may leave objects behind whose
+    # teardown then crashes the process (seen now and then under load).
+    # Everything is written: the protocol with os.write, the log flushed.
+    sys.stdout.flush()
+    sys.stderr.flush()
+    os._exit(status)

@@ -180,7 +180,8 @@ def check_run_matches_fmpy(fmu, start):
     steps, h, force = 200, 0.005, 1.0
     assert w.init(fmu.request()) == [0.0, 0.0]
     ours = [w.step(i * h, h, [force]) for i in range(steps)]
-    assert w.quit() == 0, "exit status after Q"
+    status = w.quit()
+    assert status == 0, f"exit status {status} after Q; worker log: {w.log()[-2000:]}"
     assert w.leftovers() == [], f"left in TMPDIR: {w.leftovers()}"
     assert "SpringDamper settle: initialized" in w.log(), "the FMU's print is not in the log"
     reference = run_check_fmu(fmu.path, steps, h, force)
@@ -239,7 +240,8 @@ def check_failing_fmu(fmu, start):
     assert "injected failure at t = 0.25 s" in error, f"the FMU's log is missing: {error}"
     w.send(b"S", struct.pack("<3d", 0.3, 0.05, 1.0))
     assert "cannot step any more" in w.error_reply()
-    assert w.quit() == 0, "exit status after Q on a failed FMU"
+    status = w.quit()
+    assert status == 0, f"exit status {status} after Q on a failed FMU; worker log: {w.log()[-2000:]}"
     assert w.leftovers() == [], f"left in TMPDIR: {w.leftovers()}"
 
 
