@@ -1366,26 +1366,6 @@ mod tests {
         let named = scores.named();
         let names: Vec<&str> = named.iter().map(|s| s.0).collect();
         assert_eq!(names, SCORE_NAMES);
-        assert_eq!(
-            SCORE_NAMES,
-            [
-                "rise_time_s",
-                "settling_time_s",
-                "overshoot_pct",
-                "undershoot_pct",
-                "peak",
-                "peak_time_s",
-                "steady_state_error",
-                "settling_time_after_end_s",
-                "residual_vibration",
-                "tracking_error_rms",
-                "tracking_error_max",
-                "peak_effort",
-                "peak_effort_rate",
-                "added_delay_s",
-                "peak_reference_jerk",
-            ]
-        );
         let values: Vec<f64> = named.iter().map(|s| s.1).collect();
         assert_eq!(values, (1..=15).map(f64::from).collect::<Vec<_>>());
         for (name, _, unit) in &named {

@@ -146,6 +146,29 @@ fn fmpy_simulates(
 }
 
 #[test]
+fn an_exported_fmu_has_all_34_fmi2_functions_and_refuses_a_null_instance() {
+    let w = Workdir::new();
+    let fmu = export(&w, &bundled("pd_step_flexible_joint"), "joint.fmu");
+    let unpacked = harness::fmu::archive::unpack(&fmu).unwrap();
+    let binary = unpacked.binary(&fmu).unwrap();
+    // SAFETY: settle's own FMU binary; loading runs no code of its own.
+    let library = unsafe { libloading::Library::new(&binary) }.unwrap();
+    for name in harness::fmu::fmi2::FUNCTIONS {
+        // SAFETY: only the symbol's presence is checked.
+        let symbol = unsafe { library.get::<*const ()>(name.as_bytes()) };
+        assert!(symbol.is_ok(), "{name} is missing");
+    }
+    // A call on no instance is an error, not a crash.
+    type CancelStep = unsafe extern "C" fn(*mut std::ffi::c_void) -> std::ffi::c_int;
+    // SAFETY: fmi2CancelStep's signature; a null instance is refused.
+    let cancel = unsafe { library.get::<CancelStep>(b"fmi2CancelStep") }.unwrap();
+    assert_eq!(
+        unsafe { cancel(std::ptr::null_mut()) },
+        harness::fmu::fmi2::FMI2_ERROR
+    );
+}
+
+#[test]
 fn fmpy_validates_and_simulates_the_exported_flexible_joint_as_the_physics_says() {
     let w = Workdir::new();
     let fmu = export(&w, &bundled("pd_step_flexible_joint"), "joint.fmu");
