@@ -34,22 +34,29 @@ pub struct FmuPlant {
 
 impl FmuPlant {
     /// The plant of a checked `spec`, started; see the module docs for
-    /// what happens when starting fails.
+    /// what happens when starting fails. (The FMU was checked when the
+    /// scenario was loaded; should it have changed since, the run fails.)
     pub fn start(spec: &FmuPlantSpec) -> Self {
-        let description = description_of(spec).expect("checked when loaded");
-        let mapping = map(spec, &description).expect("checked when loaded");
-        let inputs = layout(&mapping.inputs, "FMU input");
-        let outputs = layout(&mapping.outputs, "FMU output");
-        let values = vec![0.0; outputs.len()];
+        let mapping = description_of(spec)
+            .map_err(|p| p.message)
+            .and_then(|description| map(spec, &description).map_err(describe));
+        let (inputs, outputs) = match &mapping {
+            Ok(m) => (m.inputs.clone(), m.outputs.clone()),
+            Err(_) => (unmapped(&spec.inputs), unmapped(&spec.outputs)),
+        };
+        let outputs = layout(&outputs, "FMU output");
         let mut plant = FmuPlant {
-            inputs,
+            inputs: layout(&inputs, "FMU input"),
+            values: vec![0.0; outputs.len()],
             outputs,
             backend: Err(String::new()),
-            values,
             t_s: 0.0,
             _exported: None,
         };
-        plant.backend = plant.started(spec, &mapping);
+        plant.backend = match mapping {
+            Ok(mapping) => plant.started(spec, &mapping),
+            Err(reason) => Err(format!("the FMU no longer fits the scenario: {reason}")),
+        };
         plant
     }
 
@@ -129,6 +136,27 @@ fn layout(maps: &[PortMap], description: &'static str) -> Layout {
             })
             .collect(),
     )
+}
+
+/// The ports of a mapping table, without their variables.
+fn unmapped(table: &std::collections::BTreeMap<String, Vec<String>>) -> Vec<PortMap> {
+    table
+        .iter()
+        .map(|(port, names)| PortMap {
+            port: port.clone(),
+            value_references: vec![0; names.len()],
+            unit: String::new(),
+        })
+        .collect()
+}
+
+/// Mapping problems as one line.
+fn describe(problems: Vec<crate::scenario::Problem>) -> String {
+    problems
+        .into_iter()
+        .map(|p| format!("{}: {}", p.path, p.message))
+        .collect::<Vec<_>>()
+        .join("; ")
 }
 
 /// All value references of `maps`, in port order.
