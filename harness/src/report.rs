@@ -513,7 +513,7 @@ pub fn spectrum(samples: &[f64], dt: f64) -> (Vec<f64>, Vec<f64>) {
             im -= v * sin[index];
             index = (index + k) % n;
         }
-        let scale = if k == 0 || (n % 2 == 0 && k == half) {
+        let scale = if k == 0 || (n.is_multiple_of(2) && k == half) {
             1.0
         } else {
             2.0

@@ -151,8 +151,8 @@ fn cholesky_in_place<D: Scalar>(m: &mut DMatrix<D>) -> bool {
             pivot -= *a * l;
             *a = l;
         }
-        // Written so that a NaN pivot fails too.
-        if !(pivot > 0.0) {
+        // Not greater than 0, or not comparable (NaN): not positive definite.
+        if pivot.partial_cmp(&0.0) != Some(std::cmp::Ordering::Greater) {
             return false;
         }
         column[j] = pivot.recip();
