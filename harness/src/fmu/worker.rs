@@ -126,8 +126,7 @@ impl Worker {
     /// Sends `I`nit and reads the initial outputs.
     fn initialize(&mut self, setup: &Setup) -> Result<Vec<f64>, String> {
         let message = init_message(setup).to_string();
-        self.frame.clear();
-        self.frame.push(b'I');
+        self.begin(b'I');
         self.frame.extend_from_slice(message.as_bytes());
         self.send()?;
         let mut outputs = vec![0.0; setup.outputs.len()];
@@ -135,14 +134,21 @@ impl Worker {
         Ok(outputs)
     }
 
-    /// Writes `self.frame` with its length prefix.
+    /// Starts a frame of tag `tag` in `self.frame`, its length left to
+    /// [`Worker::send`].
+    fn begin(&mut self, tag: u8) {
+        self.frame.clear();
+        self.frame.extend_from_slice(&[0; 4]);
+        self.frame.push(tag);
+    }
+
+    /// Writes `self.frame`, its length prefix filled in.
     fn send(&mut self) -> Result<(), String> {
-        let length = u32::try_from(self.frame.len()).map_err(|_| "frame too long".to_string())?;
-        let mut bytes = Vec::with_capacity(4 + self.frame.len());
-        bytes.extend_from_slice(&length.to_le_bytes());
-        bytes.extend_from_slice(&self.frame);
+        let length =
+            u32::try_from(self.frame.len() - 4).map_err(|_| "frame too long".to_string())?;
+        self.frame[..4].copy_from_slice(&length.to_le_bytes());
         self.stdin
-            .write_all(&bytes)
+            .write_all(&self.frame)
             .and_then(|()| self.stdin.flush())
             .map_err(|e| self.died(&format!("writing to it failed ({e})")))
     }
@@ -248,11 +254,6 @@ impl Worker {
         let _ = self.child.kill();
         let _ = self.child.wait();
     }
-
-    /// The worker's process id (for tests that kill it).
-    pub fn pid(&self) -> u32 {
-        self.child.id()
-    }
 }
 
 impl Backend for Worker {
@@ -263,8 +264,7 @@ impl Backend for Worker {
         inputs: &[f64],
         outputs: &mut [f64],
     ) -> Result<(), String> {
-        self.frame.clear();
-        self.frame.push(b'S');
+        self.begin(b'S');
         for x in [t_s, h_s].iter().chain(inputs) {
             self.frame.extend_from_slice(&x.to_le_bytes());
         }
@@ -281,8 +281,7 @@ impl Drop for Worker {
         if matches!(self.child.try_wait(), Ok(Some(_))) {
             return;
         }
-        self.frame.clear();
-        self.frame.push(b'Q');
+        self.begin(b'Q');
         if self.send().is_ok() && self.receive(QUIT_TIMEOUT, "quitting").is_ok() {
             let _ = self.child.wait();
         } else {
