@@ -91,6 +91,7 @@ impl<W: Write + Seek> Recorder<W> {
             .profile("")
             .library(format!("settle {}", env!("CARGO_PKG_VERSION")))
             .chunk_size(Some(1 << 20))
+            .compression_level(1)
             .compression_threads(0);
         let mut mcap = options.create(sink)?;
         let titles = [
