@@ -66,7 +66,14 @@ impl Unpacked {
 /// When the file is not a zip, has no (or a too large) model description,
 /// or the description is invalid.
 pub fn read_description(fmu: &Path) -> Result<ModelDescription, FmuError> {
-    let mut zip = open(fmu)?;
+    description_in(fmu, &mut open(fmu)?)
+}
+
+/// The model description in the opened archive `zip` of `fmu`.
+fn description_in(
+    fmu: &Path,
+    zip: &mut zip::ZipArchive<fs::File>,
+) -> Result<ModelDescription, FmuError> {
     let mut entry = zip
         .by_name("modelDescription.xml")
         .map_err(|_| archive_error(fmu, "no modelDescription.xml at the archive's root"))?;
@@ -99,8 +106,8 @@ pub fn read_description(fmu: &Path) -> Result<ModelDescription, FmuError> {
 ///
 /// As [`unpack`].
 pub fn check(fmu: &Path) -> Result<(), FmuError> {
-    read_description(fmu)?;
     let mut zip = open(fmu)?;
+    description_in(fmu, &mut zip)?;
     entries(fmu, &mut zip).map(|_| ())
 }
 
@@ -138,8 +145,8 @@ fn entries(fmu: &Path, zip: &mut zip::ZipArchive<fs::File>) -> Result<Vec<PathBu
 /// has more than [`MAX_ENTRIES`] entries or unpacks to more than
 /// [`MAX_UNPACKED_BYTES`], or anything [`read_description`] refuses.
 pub fn unpack(fmu: &Path) -> Result<Unpacked, FmuError> {
-    let description = read_description(fmu)?;
     let mut zip = open(fmu)?;
+    let description = description_in(fmu, &mut zip)?;
     let targets = entries(fmu, &mut zip)?;
     let dir = tempfile::Builder::new()
         .prefix("settle-fmu-")

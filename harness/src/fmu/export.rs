@@ -129,12 +129,19 @@ fn exportable_plant(path: &Path) -> Result<(String, PlantSpec), String> {
     Ok((name, plant))
 }
 
+/// The `modelDescription.xml` and `resources/plant.toml` of the plant of
+/// the scenario at `path`.
+fn described(path: &Path) -> Result<(String, String), String> {
+    let (name, plant) = exportable_plant(path)?;
+    let (resource, guid) = plant_resource(&plant)?;
+    let built = crate::assemble::plant(&plant, None);
+    Ok((model_description(&name, built.as_ref(), &guid), resource))
+}
+
 /// The model description of the FMU that [`export_scenario`] would make.
 pub fn description_of_scenario(path: &Path) -> Result<ModelDescription, String> {
-    let (name, plant) = exportable_plant(path)?;
-    let (_, guid) = plant_resource(&plant)?;
-    let built = crate::assemble::plant(&plant, None);
-    ModelDescription::parse(&model_description(&name, built.as_ref(), &guid))
+    let (description, _) = described(path)?;
+    ModelDescription::parse(&description)
         .map_err(|e| format!("settle wrote an invalid model description: {e}"))
 }
 
@@ -145,10 +152,7 @@ pub fn export_scenario(
     out: &Path,
     compression: Compression,
 ) -> Result<(), String> {
-    let (name, plant) = exportable_plant(scenario)?;
-    let (resource, guid) = plant_resource(&plant)?;
-    let built = crate::assemble::plant(&plant, None);
-    let description = model_description(&name, built.as_ref(), &guid);
+    let (description, resource) = described(scenario)?;
     let library = library()?;
     let binary = fs::read(&library).map_err(|e| format!("reading {}: {e}", library.display()))?;
     let entries: [(&str, &[u8]); 3] = [
@@ -263,13 +267,14 @@ pub fn model_description(name: &str, plant: &dyn Plant, guid: &str) -> String {
     xml.push_str("\n  <ModelVariables>\n");
     let mut index = 0;
     for (port, range) in plant.inputs().ranges() {
+        let start = range.start;
         for i in range {
             index += 1;
             let _ = writeln!(
                 xml,
                 r#"    <ScalarVariable name="{}[{}]" valueReference="{i}" description="{}" causality="input" variability="continuous"><Real start="0"{}/></ScalarVariable>"#,
                 port.name,
-                i - plant.inputs().range(port.name).expect("own port").start,
+                i - start,
                 escape(port.description),
                 unit_attribute(port.unit)
             );

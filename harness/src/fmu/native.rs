@@ -27,7 +27,10 @@ struct LogSink(Mutex<Vec<String>>);
 impl LogSink {
     /// Takes the messages, joined for an error text.
     fn drain(&self) -> String {
-        let mut messages = self.0.lock().unwrap_or_else(std::sync::PoisonError::into_inner);
+        let mut messages = self
+            .0
+            .lock()
+            .unwrap_or_else(std::sync::PoisonError::into_inner);
         let text = messages.join("; ");
         messages.clear();
         text
@@ -347,7 +350,10 @@ unsafe extern "C" fn log_message(
     // is; the strings are NUL-terminated or null.
     let (sink, category, message) =
         unsafe { (&*data.cast::<LogSink>(), text(category), text(message)) };
-    let mut messages = sink.0.lock().unwrap_or_else(std::sync::PoisonError::into_inner);
+    let mut messages = sink
+        .0
+        .lock()
+        .unwrap_or_else(std::sync::PoisonError::into_inner);
     messages.push(format!("[{}] {category}: {message}", status_name(status)));
 }
 

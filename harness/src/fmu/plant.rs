@@ -6,7 +6,7 @@
 //! its ports, and its first step fails with the reason, so that the run is
 //! recorded and fails like any other instead of stopping the process.
 
-use std::collections::HashSet;
+use std::collections::{BTreeMap, BTreeSet};
 use std::sync::Mutex;
 use std::time::Duration;
 
@@ -139,7 +139,7 @@ fn layout(maps: &[PortMap], description: &'static str) -> Layout {
 }
 
 /// The ports of a mapping table, without their variables.
-fn unmapped(table: &std::collections::BTreeMap<String, Vec<String>>) -> Vec<PortMap> {
+fn unmapped(table: &BTreeMap<String, Vec<String>>) -> Vec<PortMap> {
     table
         .iter()
         .map(|(port, names)| PortMap {
@@ -169,11 +169,10 @@ fn flat(maps: &[PortMap]) -> Vec<u32> {
 /// `name` as a `&'static str` (ports are named by static strings): each
 /// distinct name is leaked once, so memory is bounded by the names used.
 fn intern(name: &str) -> &'static str {
-    static NAMES: Mutex<Option<HashSet<&'static str>>> = Mutex::new(None);
+    static NAMES: Mutex<BTreeSet<&'static str>> = Mutex::new(BTreeSet::new());
     let mut names = NAMES
         .lock()
         .unwrap_or_else(std::sync::PoisonError::into_inner);
-    let names = names.get_or_insert_with(HashSet::new);
     if let Some(known) = names.get(name) {
         return known;
     }

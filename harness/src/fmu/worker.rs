@@ -11,6 +11,7 @@
 //! standard error), a hang as a step that does not answer within the
 //! timeout, after which the worker is killed.
 
+use std::fmt::Display;
 use std::io::{Read, Write};
 use std::path::{Path, PathBuf};
 use std::process::{Child, ChildStdin, ChildStdout, Command, Stdio};
@@ -113,7 +114,7 @@ impl Worker {
 
     /// Reads the worker's `R`eady frame.
     fn expect_ready(&mut self) -> Result<(), String> {
-        match self.receive(STARTUP_TIMEOUT, "starting")? {
+        match self.receive(STARTUP_TIMEOUT, &"starting")? {
             b'R' => Ok(()),
             b'E' => Err(self.error_text()),
             tag => Err(format!(
@@ -130,7 +131,7 @@ impl Worker {
         self.frame.extend_from_slice(message.as_bytes());
         self.send()?;
         let mut outputs = vec![0.0; setup.outputs.len()];
-        self.values(STARTUP_TIMEOUT, "initializing the FMU", &mut outputs)?;
+        self.values(STARTUP_TIMEOUT, &"initializing the FMU", &mut outputs)?;
         Ok(outputs)
     }
 
@@ -155,7 +156,7 @@ impl Worker {
 
     /// Waits up to `timeout` for a frame, reads it into `self.reply` and
     /// returns its tag (the body is [`Worker::body`]). `doing` names what the worker was asked.
-    fn receive(&mut self, timeout: Duration, doing: &str) -> Result<u8, String> {
+    fn receive(&mut self, timeout: Duration, doing: &dyn Display) -> Result<u8, String> {
         if !self.readable_within(timeout)? {
             self.kill();
             return Err(format!(
@@ -179,7 +180,12 @@ impl Worker {
     }
 
     /// Reads a `V` frame of `out.len()` values into `out`.
-    fn values(&mut self, timeout: Duration, doing: &str, out: &mut [f64]) -> Result<(), String> {
+    fn values(
+        &mut self,
+        timeout: Duration,
+        doing: &dyn Display,
+        out: &mut [f64],
+    ) -> Result<(), String> {
         match self.receive(timeout, doing)? {
             b'V' if self.body().len() == 8 * out.len() => {
                 for (x, bytes) in out.iter_mut().zip(self.body().chunks_exact(8)) {
@@ -227,7 +233,7 @@ impl Worker {
     }
 
     /// Why the worker stopped talking: its exit status and last words.
-    fn died(&mut self, doing: &str) -> String {
+    fn died(&mut self, doing: &dyn Display) -> String {
         let status = self.child.wait().map_or_else(
             |e| format!("could not be waited for ({e})"),
             |s| s.to_string(),
@@ -269,7 +275,8 @@ impl Backend for Worker {
             self.frame.extend_from_slice(&x.to_le_bytes());
         }
         self.send()?;
-        let doing = format!("stepping from t = {t_s} s");
+        // Formatted only if the step fails: this is the hot path.
+        let doing = format_args!("stepping from t = {t_s} s");
         self.values(self.step_timeout, &doing, outputs)
     }
 }
@@ -282,7 +289,7 @@ impl Drop for Worker {
             return;
         }
         self.begin(b'Q');
-        if self.send().is_ok() && self.receive(QUIT_TIMEOUT, "quitting").is_ok() {
+        if self.send().is_ok() && self.receive(QUIT_TIMEOUT, &"quitting").is_ok() {
             let _ = self.child.wait();
         } else {
             self.kill();
