@@ -112,7 +112,7 @@ pub fn controller(scenario: &Scenario) -> Box<dyn Controller> {
 /// The nominal model of the plant's arm, which the model-based laws
 /// invert (a `[model_error]` changes the plant, not this).
 fn nominal_arm(plant: &PlantSpec) -> Robot {
-    plant.arm().expect("checked when loaded").robot()
+    plant.nominal_robot().expect("checked when loaded")
 }
 
 /// The backstepping law of `spec` on `model`.
@@ -177,9 +177,9 @@ pub fn read_network(path: &std::path::Path) -> Result<RbfNetwork, String> {
         .map_err(|e| format!("{}: {e}", path.display()))
 }
 
-/// The gravity model a controller compensates with: the plant's own rigid
-/// model (an arm's payload is not part of it); `None` for a plant without
-/// one (the flexible-link arm).
+/// The gravity model a controller compensates with: the plant's nominal
+/// robot ([`PlantSpec::nominal_robot`]); `None` for a plant without one
+/// (the flexible-link arm).
 pub fn nominal_gravity(plant: &PlantSpec) -> Option<GravityCompensation> {
     if let PlantSpec::FlexibleJoint(p) = plant {
         return Some(GravityCompensation {
@@ -187,7 +187,7 @@ pub fn nominal_gravity(plant: &PlantSpec) -> Option<GravityCompensation> {
             gravity: Arc::new(p.clone()),
         });
     }
-    let robot = plant.arm()?.robot();
+    let robot = plant.nominal_robot()?;
     Some(GravityCompensation {
         stiffness_nm_per_rad: robot.joints.iter().map(|j| j.drive.stiffness_nm_per_rad).collect(),
         gravity: Arc::new(ArmGravity::new(robot)),
@@ -259,10 +259,11 @@ pub fn line(
     let Some(arm) = plant.arm() else {
         return Err("a Cartesian path needs an arm plant".into());
     };
+    let from_m = path.start_m(&arm);
     let line = CartesianLine::new(
         arm.robot(),
         arm.tool_m,
-        path.from_m,
+        from_m,
         path.to_m,
         start_s,
         profile,
@@ -270,8 +271,7 @@ pub fn line(
     )
     .ok_or_else(|| {
         format!(
-            "the arm cannot reach {:?} from its initial angles",
-            path.from_m
+            "the arm cannot reach {from_m:?} from its initial angles"
         )
     })?;
     match line.unreachable_at(200) {

@@ -40,6 +40,35 @@ pub struct LinkInertia {
     pub inertia_kgm2: [f64; 6],
 }
 
+impl LinkInertia {
+    /// This link with a point mass `mass_kg` at `at_m` (its frame): the
+    /// centre of mass moves to the combined one and both inertias are
+    /// shifted to it (parallel axes, I + m(|d|²·1 − d dᵀ)).
+    pub fn with_point_mass(&self, mass_kg: f64, at_m: [f64; 3]) -> LinkInertia {
+        let total = self.mass_kg + mass_kg;
+        let com: [f64; 3] =
+            std::array::from_fn(|k| (self.mass_kg * self.com_m[k] + mass_kg * at_m[k]) / total);
+        let shift = |m: f64, p: [f64; 3]| {
+            let d: [f64; 3] = std::array::from_fn(|k| p[k] - com[k]);
+            let d2 = d.iter().map(|x| x * x).sum::<f64>();
+            [
+                m * (d2 - d[0] * d[0]),
+                m * (d2 - d[1] * d[1]),
+                m * (d2 - d[2] * d[2]),
+                -m * d[0] * d[1],
+                -m * d[0] * d[2],
+                -m * d[1] * d[2],
+            ]
+        };
+        let (a, b) = (shift(self.mass_kg, self.com_m), shift(mass_kg, at_m));
+        LinkInertia {
+            mass_kg: total,
+            com_m: com,
+            inertia_kgm2: std::array::from_fn(|k| self.inertia_kgm2[k] + a[k] + b[k]),
+        }
+    }
+}
+
 /// The flexible transmission of one joint (Spong's model): a rotor of
 /// inertia J (reflected to the link side) coupled to the link by a
 /// torsional spring K and damper D; friction acts on the rotor.

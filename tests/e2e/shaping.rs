@@ -203,3 +203,32 @@ fn the_bundled_payload_scenarios_show_the_seeds_claims() {
     // The smoothness claim of ch. 4.
     assert!(get(&mztd, "peak_reference_jerk") < get(&ztd, "peak_reference_jerk"));
 }
+
+#[test]
+fn the_payload_arm_is_at_rest_until_its_move_starts() {
+    // The line starts where the tool is and the controller's model carries
+    // the payload's mass, so the arm, its springs and the payload start in
+    // equilibrium: nothing moves before the reference does (0.2 s). A
+    // rounded start point, or a payload left out of the gravity model,
+    // shakes the payload by 0.6 m/s² in that time.
+    let w = Workdir::new();
+    let file = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("scenarios/rapier_ur16e_payload_unshaped.toml");
+    let out = w.scenario(&["run", file.to_str().unwrap(), "--out", "run.mcap"]);
+    assert_exit(&out, 0);
+    let states = &crate::payloads(&w.path().join("run.mcap"))["/plant/state"];
+    let before: Vec<serde_json::Value> = states
+        .iter()
+        .filter(|(t_ns, _)| *t_ns < 200_000_000)
+        .map(|(_, data)| serde_json::from_slice(data).unwrap())
+        .collect();
+    assert!(before.len() >= 199);
+    let worst = before
+        .iter()
+        .flat_map(|s| {
+            let a = s["payload_acceleration"].as_array().unwrap().clone();
+            a.into_iter().map(|x| x.as_f64().unwrap().abs())
+        })
+        .fold(0.0, f64::max);
+    assert!(worst < 1e-6, "the payload shook by {worst} m/s² before the move");
+}

@@ -246,6 +246,24 @@ impl PlantSpec {
             | PlantSpec::Fmu(_) => None,
         }
     }
+
+    /// The robot that model-based controllers compensate with: the arm's
+    /// rigid model and, on a rapier arm, the payload's mass held rigidly
+    /// at its relaxed position — what an industrial controller is told of
+    /// the payload it carries. Gravity pulls the mass straight down off that
+    /// position, which leaves every gravity torque exact at rest.
+    pub fn nominal_robot(&self) -> Option<models::robot::Robot> {
+        let mut robot = self.arm()?.robot();
+        if let PlantSpec::RapierFlexibleJointArm(RapierArmSpec {
+            payload: Some(payload),
+            ..
+        }) = self
+            && let Some(last) = robot.joints.last_mut()
+        {
+            last.link = last.link.with_point_mass(payload.mass_kg, payload.offset_m);
+        }
+        Some(robot)
+    }
 }
 
 /// `[plant] kind = "flexible_joint_arm"`: a robot preset in Spong's model.
@@ -301,6 +319,12 @@ impl ArmSpec {
             robot.gravity_mps2 = [0.0; 3];
         }
         robot
+    }
+
+    /// Where the tool point is at the initial angles (m, base frame).
+    pub fn initial_tool_point(&self) -> [f64; 3] {
+        models::dynamics::tcp_position(&self.robot(), &self.initial_q_rad, &self.tool_m)
+            .into()
     }
 }
 
@@ -483,40 +507,9 @@ impl ModelErrorSpec {
         if self.payload_kg > 0.0
             && let Some(last) = nominal.joints.last_mut()
         {
-            last.link = with_point_mass(&last.link, self.payload_kg, tool_m);
+            last.link = last.link.with_point_mass(self.payload_kg, tool_m);
         }
         nominal
-    }
-}
-
-/// `link` with a point mass `mass_kg` at `at_m` (its frame): the centre of
-/// mass moves to the combined one and both inertias are shifted to it
-/// (parallel axes, I + m(|d|²·1 − d dᵀ)).
-fn with_point_mass(
-    link: &models::robot::LinkInertia,
-    mass_kg: f64,
-    at_m: [f64; 3],
-) -> models::robot::LinkInertia {
-    let total = link.mass_kg + mass_kg;
-    let com: [f64; 3] =
-        std::array::from_fn(|k| (link.mass_kg * link.com_m[k] + mass_kg * at_m[k]) / total);
-    let shift = |m: f64, p: [f64; 3]| {
-        let d: [f64; 3] = std::array::from_fn(|k| p[k] - com[k]);
-        let d2 = d.iter().map(|x| x * x).sum::<f64>();
-        [
-            m * (d2 - d[0] * d[0]),
-            m * (d2 - d[1] * d[1]),
-            m * (d2 - d[2] * d[2]),
-            -m * d[0] * d[1],
-            -m * d[0] * d[2],
-            -m * d[1] * d[2],
-        ]
-    };
-    let (a, b) = (shift(link.mass_kg, link.com_m), shift(mass_kg, at_m));
-    models::robot::LinkInertia {
-        mass_kg: total,
-        com_m: com,
-        inertia_kgm2: std::array::from_fn(|k| link.inertia_kgm2[k] + a[k] + b[k]),
     }
 }
 
@@ -577,10 +570,19 @@ fn plan_summary<S: Serializer>(plan: &Option<Arc<ArmPlan>>, s: S) -> Result<S::O
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct PathSpec {
-    /// Where the line starts (m); the arm's initial angles seed the IK.
-    pub from_m: [f64; 3],
+    /// Where the line starts (m), the arm's initial angles seeding the IK;
+    /// by default where the tool is at those angles, so that the motion
+    /// starts from rest without a step.
+    pub from_m: Option<[f64; 3]>,
     /// Where it ends (m).
     pub to_m: [f64; 3],
+}
+
+impl PathSpec {
+    /// Where the line of `arm` starts (m).
+    pub fn start_m(&self, arm: &ArmSpec) -> [f64; 3] {
+        self.from_m.unwrap_or_else(|| arm.initial_tool_point())
+    }
 }
 
 /// `[reference.shaper]`: an input shaper for one mode, and how it is

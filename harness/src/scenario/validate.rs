@@ -500,7 +500,8 @@ fn check_reference(c: &mut Checks, s: &Scenario, joints: usize) {
                     "plant kind = \"flexible_joint_arm\"",
                 );
             }
-            for (name, point) in [("from_m", path.from_m), ("to_m", path.to_m)] {
+            let points = [("from_m", path.from_m), ("to_m", Some(path.to_m))];
+            for (name, point) in points.iter().filter_map(|(n, p)| Some((n, (*p)?))) {
                 if point.iter().any(|v| !v.is_finite()) {
                     c.fail(
                         format!("reference.path.{name}"),
@@ -509,11 +510,11 @@ fn check_reference(c: &mut Checks, s: &Scenario, joints: usize) {
                     );
                 }
             }
-            if path.from_m == path.to_m {
+            if s.plant.arm().is_some_and(|arm| path.start_m(&arm) == path.to_m) {
                 c.fail(
                     "reference.path.to_m",
                     "the line has no length",
-                    "a point other than from_m",
+                    "a point other than where the line starts (from_m, or the tool at the initial angles)",
                 );
             } else if c.0.is_empty()
                 && let Err(message) =
