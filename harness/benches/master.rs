@@ -11,7 +11,7 @@ use std::path::Path;
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use harness::assemble;
 use harness::cosim::{Frame, Level, Observer, simulate};
-use harness::record::{Recorder, RunInfo};
+use harness::record::{BackgroundRecorder, Recorder, RunInfo};
 use harness::scenario::{self, Scenario};
 
 /// Observes nothing: the cost of the simulation alone.
@@ -82,26 +82,47 @@ fn master(c: &mut Criterion) {
 
 /// The 6-axis UR16e under PD for 3 s at 1 kHz with recording on (to
 /// memory), on the Spong ODE and on rapier: ticks per second, and with it
-/// the real-time factor (ticks/s ÷ 1000).
+/// the real-time factor (ticks/s ÷ 1000). `<scenario>` records as `scenario
+/// run` does, on a thread of its own ([`BackgroundRecorder`]);
+/// `<scenario>/recording_inline` on the master's thread, and
+/// `<scenario>/no_recording` not at all.
 fn six_axis(c: &mut Criterion) {
     let mut group = c.benchmark_group("six_axis_ur16e_3s_recording");
-    group.sample_size(10);
+    group.sample_size(20);
     for name in ["pd_ur16e_joint_move", "rapier_ur16e_joint_move"] {
         let scenario = bundled(name);
         let clock = assemble::clock(&scenario);
         group.throughput(Throughput::Elements(clock.duration_ns / clock.step_ns + 1));
+        let recorder = |run: &harness::cosim::Run| {
+            let layouts = assemble::recorded_layouts(run);
+            let bodies = run.plant.bodies().to_vec();
+            let recorder =
+                Recorder::new(Cursor::new(Vec::new()), &layouts, &bodies, &info()).unwrap();
+            (recorder, layouts)
+        };
         group.bench_function(name, |b| {
             b.iter(|| {
                 let mut run = assemble::run(&scenario);
-                let layouts = assemble::recorded_layouts(&run);
-                let bodies = run.plant.bodies().to_vec();
-                let mut recorder =
-                    Recorder::new(Cursor::new(Vec::new()), &layouts, &bodies, &info()).unwrap();
+                let (recorder, layouts) = recorder(&run);
+                let mut recorder = BackgroundRecorder::start(recorder, &layouts);
                 let outcome = simulate(&mut run, &mut recorder);
                 recorder
                     .finish(0, &serde_json::json!({}), &outcome)
                     .unwrap()
             })
+        });
+        group.bench_function(format!("{name}/recording_inline"), |b| {
+            b.iter(|| {
+                let mut run = assemble::run(&scenario);
+                let mut recorder = recorder(&run).0;
+                let outcome = simulate(&mut run, &mut recorder);
+                recorder
+                    .finish(0, &serde_json::json!({}), &outcome)
+                    .unwrap()
+            })
+        });
+        group.bench_function(format!("{name}/no_recording"), |b| {
+            b.iter(|| simulate(&mut assemble::run(&scenario), &mut Nothing))
         });
     }
     group.finish();

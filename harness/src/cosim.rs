@@ -7,6 +7,7 @@
 //! ```text
 //! for j = 0, 1, …, J (J·h = duration):
 //!     y  ← plant.output()                      // the plant's state at t_j
+//!     if observer.wants_poses(t_j): poses ← plant.poses()
 //!     if y is not finite or |y| > limit: Failed { t_j, reason }
 //!     m  ← sensors.measure(y)                  // noise, quantization, delay
 //!     r  ← reference.sample(t_j)
@@ -113,7 +114,8 @@ pub struct Frame<'a> {
     pub applied: Signals<'a>,
     /// Controller internal signals of the latest controller sample.
     pub internal: Signals<'a>,
-    /// World poses of the plant's bodies ([`Plant::bodies`]), if it has any.
+    /// World poses of the plant's bodies ([`Plant::bodies`]), if it has any, as of
+    /// the last tick whose observer [wanted them](Observer::wants_poses).
     pub poses: &'a [Pose],
 }
 
@@ -134,6 +136,13 @@ pub trait Observer {
     fn frame(&mut self, frame: &Frame) -> Result<(), String>;
     /// Something happened at `t_ns`.
     fn event(&mut self, t_ns: u64, level: Level, message: &str) -> Result<(), String>;
+    /// Whether the frame of the tick at `t_ns` should carry fresh body
+    /// poses: the master asks the plant for them only then (they cost a
+    /// pass of forward kinematics), and otherwise the frame's poses are
+    /// those of the last tick that asked.
+    fn wants_poses(&self, _t_ns: u64) -> bool {
+        false
+    }
 }
 
 /// Observers in sequence.
@@ -145,6 +154,9 @@ impl<A: Observer, B: Observer> Observer for (A, B) {
     fn event(&mut self, t_ns: u64, level: Level, message: &str) -> Result<(), String> {
         self.0.event(t_ns, level, message)?;
         self.1.event(t_ns, level, message)
+    }
+    fn wants_poses(&self, t_ns: u64) -> bool {
+        self.0.wants_poses(t_ns) || self.1.wants_poses(t_ns)
     }
 }
 
@@ -214,7 +226,9 @@ pub fn simulate(run: &mut Run, observer: &mut dyn Observer) -> Outcome {
         let t_ns = j * clock.step_ns;
         let t_s = seconds(t_ns);
         run.plant.output(&mut b.output);
-        run.plant.poses(&mut b.poses);
+        if observer.wants_poses(t_ns) {
+            run.plant.poses(&mut b.poses);
+        }
         if let Some(reason) = check_outputs(&plant_layout, &b.output, run.max_abs_output) {
             return fail(observer, t_ns, reason);
         }

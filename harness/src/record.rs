@@ -21,12 +21,14 @@
 //! every [`FLUSH_INTERVAL_NS`] of simulation time, so a run killed midway
 //! leaves a file readable up to the last flush.
 
+mod background;
 mod path;
 mod reader;
 mod scene;
 mod schema;
 mod writer;
 
+pub use background::BackgroundRecorder;
 pub use path::SignalPath;
 pub use reader::{ReadError, Recording};
 pub use writer::{RecordError, Recorder, RunInfo, create_new_file, next_run_path};
@@ -63,3 +65,30 @@ pub const TF_INTERVAL_NS: u64 = 10_000_000;
 
 /// Simulation time between two flushes of the recording.
 pub const FLUSH_INTERVAL_NS: u64 = 250_000_000;
+
+/// A periodic schedule in simulation time: due at the first tick at or
+/// after each multiple of `interval_ns` from `first_ns`.
+#[derive(Debug, Clone, Copy)]
+struct Every {
+    next_ns: u64,
+    interval_ns: u64,
+}
+
+impl Every {
+    const fn new(first_ns: u64, interval_ns: u64) -> Self {
+        Every {
+            next_ns: first_ns,
+            interval_ns,
+        }
+    }
+
+    /// Whether the tick at `t_ns` is due.
+    fn due(&self, t_ns: u64) -> bool {
+        t_ns >= self.next_ns
+    }
+
+    /// On to the next time, once a due tick has been served.
+    fn advance(&mut self) {
+        self.next_ns += self.interval_ns;
+    }
+}

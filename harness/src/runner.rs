@@ -6,7 +6,9 @@ use std::path::{Path, PathBuf};
 use crate::assemble;
 use crate::cosim::{Outcome, simulate};
 use crate::metrics::{Scores, score};
-use crate::record::{ReadError, RecordError, Recorder, Recording, RunInfo, next_run_path};
+use crate::record::{
+    BackgroundRecorder, ReadError, RecordError, Recorder, Recording, RunInfo, next_run_path,
+};
 use crate::scenario::{self, Scenario, ScenarioError};
 use crate::scoring::{ScoringPlan, TraceCollector};
 
@@ -80,12 +82,9 @@ pub fn run_scenario(
         .out
         .clone()
         .unwrap_or_else(|| next_run_path(&options.runs_dir, &scenario.name));
-    let recorder = Recorder::create(
-        &out,
-        &assemble::recorded_layouts(&run),
-        run.plant.bodies(),
-        &info,
-    )?;
+    let layouts = assemble::recorded_layouts(&run);
+    let recorder = Recorder::create(&out, &layouts, run.plant.bodies(), &info)?;
+    let recorder = BackgroundRecorder::start(recorder, &layouts);
     let mut observers = (recorder, TraceCollector::new(&plan));
     let outcome = simulate(&mut run, &mut observers);
     let (recorder, collector) = observers;

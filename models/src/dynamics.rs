@@ -31,7 +31,9 @@ mod newton_euler;
 mod workspace;
 
 pub use energy::{kinetic_energy, potential_energy};
-pub use kinematics::{Frame, dh_transform, link_frames, tcp_jacobian, tcp_position};
+pub use kinematics::{
+    Frame, dh_transform, link_frames, tcp_jacobian, tcp_position, tool_jacobian, tool_point,
+};
 pub use mass_matrix::{forward_dynamics, mass_matrix};
 pub use newton_euler::{coriolis_torque, gravity_torque, inverse_dynamics};
 pub use workspace::Workspace;

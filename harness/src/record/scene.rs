@@ -8,6 +8,7 @@
 //! `foxglove/`.
 
 use models::plant::{Body, Pose, Shape};
+use serde::Serialize;
 use serde_json::{Value, json};
 
 use crate::cosim::NS_PER_S;
@@ -35,23 +36,80 @@ fn offset(center: &[f64; 3]) -> Value {
     json!({"position": vector(center), "orientation": {"x": 0.0, "y": 0.0, "z": 0.0, "w": 1.0}})
 }
 
+/// A `foxglove.Time`. The fields of these messages are declared in
+/// alphabetical order, the order `serde_json`'s maps give the rest of the
+/// recording.
+#[derive(Serialize)]
+struct Time {
+    nsec: u64,
+    sec: u64,
+}
+
+impl Time {
+    fn at(t_ns: u64) -> Self {
+        Time {
+            nsec: t_ns % NS_PER_S,
+            sec: t_ns / NS_PER_S,
+        }
+    }
+}
+
+/// A `foxglove.Vector3`.
+#[derive(Serialize)]
+struct Vector3 {
+    x: f64,
+    y: f64,
+    z: f64,
+}
+
+/// A `foxglove.Quaternion`.
+#[derive(Serialize)]
+struct Quaternion {
+    w: f64,
+    x: f64,
+    y: f64,
+    z: f64,
+}
+
+/// A `foxglove.FrameTransform`.
+#[derive(Serialize)]
+struct FrameTransform<'a> {
+    child_frame_id: &'a str,
+    parent_frame_id: &'a str,
+    rotation: Quaternion,
+    timestamp: Time,
+    translation: Vector3,
+}
+
+/// A `foxglove.FrameTransforms`, serialized straight from its fields
+/// (it is written every [`super::TF_INTERVAL_NS`]).
+#[derive(Serialize)]
+pub struct FrameTransforms<'a> {
+    transforms: Vec<FrameTransform<'a>>,
+}
+
 /// The poses of `bodies` at `t_ns`, as one `foxglove.FrameTransforms`.
-pub fn frame_transforms(t_ns: u64, bodies: &[Body], poses: &[Pose]) -> Value {
-    let transforms: Vec<Value> = bodies
+pub fn frame_transforms<'a>(t_ns: u64, bodies: &'a [Body], poses: &[Pose]) -> FrameTransforms<'a> {
+    let transforms = bodies
         .iter()
         .zip(poses)
         .map(|(body, pose)| {
             let [x, y, z, w] = pose.rotation_xyzw;
-            json!({
-                "timestamp": time(t_ns),
-                "parent_frame_id": WORLD_FRAME,
-                "child_frame_id": body.name,
-                "translation": vector(&pose.translation_m),
-                "rotation": {"x": x, "y": y, "z": z, "w": w},
-            })
+            let [tx, ty, tz] = pose.translation_m;
+            FrameTransform {
+                child_frame_id: &body.name,
+                parent_frame_id: WORLD_FRAME,
+                rotation: Quaternion { w, x, y, z },
+                timestamp: Time::at(t_ns),
+                translation: Vector3 {
+                    x: tx,
+                    y: ty,
+                    z: tz,
+                },
+            }
         })
         .collect();
-    json!({ "transforms": transforms })
+    FrameTransforms { transforms }
 }
 
 /// One entity per body, locked to the body's frame, as one

@@ -13,14 +13,15 @@ use models::port::{Layout, Signals};
 use serde_json::Value;
 
 use super::scene::{self, FRAME_TRANSFORMS_SCHEMA, LOG_SCHEMA, SCENE_UPDATE_SCHEMA};
-use super::{FLUSH_INTERVAL_NS, TF_INTERVAL_NS, schema, topics};
+use super::{Every, FLUSH_INTERVAL_NS, TF_INTERVAL_NS, schema, topics};
 use crate::cosim::{Frame, Level, NS_PER_S, Observer, Outcome};
 
 /// Why a recording could not be written.
 #[derive(Debug, thiserror::Error)]
 pub enum RecordError {
-    /// The MCAP writer failed (I/O underneath, usually).
-    #[error("writing MCAP: {0}")]
+    /// The MCAP writer failed (I/O underneath, usually: what the OS said
+    /// is part of the message).
+    #[error("writing MCAP: {}", with_causes(.0))]
     Mcap(#[from] mcap::McapError),
     /// The file could not be created.
     #[error("{}: {source}", path.display())]
@@ -30,6 +31,17 @@ pub enum RecordError {
         /// What the OS said.
         source: std::io::Error,
     },
+}
+
+/// `error` followed by each of its sources, `: `-separated.
+fn with_causes(error: &dyn std::error::Error) -> String {
+    let mut text = error.to_string();
+    let mut cause = error.source();
+    while let Some(e) = cause {
+        text = format!("{text}: {e}");
+        cause = e.source();
+    }
+    text
 }
 
 /// What the recording says about the run besides its messages.
@@ -53,8 +65,9 @@ pub struct Recorder<W: Write + Seek> {
     /// The `/tf` channel and the bodies it shows, for plants with a 3D picture.
     tf: Option<(u16, Vec<Body>)>,
     sequence: u32,
-    next_flush_ns: u64,
-    next_tf_ns: u64,
+    flush: Every,
+    /// When `/tf` is next written (if there is a `/tf`).
+    tf_schedule: Every,
     buffer: Vec<u8>,
 }
 
@@ -140,8 +153,8 @@ impl<W: Write + Seek> Recorder<W> {
             metrics,
             tf,
             sequence: 0,
-            next_flush_ns: FLUSH_INTERVAL_NS,
-            next_tf_ns: 0,
+            flush: Every::new(FLUSH_INTERVAL_NS, FLUSH_INTERVAL_NS),
+            tf_schedule: Every::new(0, TF_INTERVAL_NS),
             buffer: Vec::with_capacity(256),
         };
         if let Some(scene) = scene {
@@ -198,8 +211,13 @@ impl<W: Write + Seek> Recorder<W> {
         self.write(channel, t_ns)
     }
 
+    /// When `/tf` is next written; `None` if the run has no `/tf`.
+    pub(super) fn tf_schedule(&self) -> Option<Every> {
+        self.tf.as_ref().map(|_| self.tf_schedule)
+    }
+
     /// Writes one tick.
-    fn write_frame(&mut self, frame: &Frame) -> Result<(), RecordError> {
+    pub(super) fn write_frame(&mut self, frame: &Frame) -> Result<(), RecordError> {
         let parts = [
             frame.reference,
             frame.plant,
@@ -209,22 +227,25 @@ impl<W: Write + Seek> Recorder<W> {
             frame.internal,
         ];
         for (k, signals) in parts.iter().enumerate() {
-            encode_frame(signals, &mut self.buffer);
+            // Sensors and actuators often pass their signals through
+            // untouched: then the previous part's text is this one's too.
+            if k == 0 || !same_signals(&parts[k - 1], signals) {
+                encode_frame(signals, &mut self.buffer);
+            }
             self.write(self.frame_channels[k], frame.t_ns)?;
         }
         if let Some((channel, bodies)) = &self.tf
-            && frame.t_ns >= self.next_tf_ns
+            && self.tf_schedule.due(frame.t_ns)
         {
-            let (channel, transforms) = (
-                *channel,
-                scene::frame_transforms(frame.t_ns, bodies, frame.poses),
-            );
-            self.write_json(channel, frame.t_ns, &transforms)?;
-            self.next_tf_ns += TF_INTERVAL_NS;
+            let transforms = scene::frame_transforms(frame.t_ns, bodies, frame.poses);
+            self.buffer.clear();
+            serde_json::to_writer(&mut self.buffer, &transforms).expect("writing JSON to memory");
+            self.write(*channel, frame.t_ns)?;
+            self.tf_schedule.advance();
         }
-        if frame.t_ns >= self.next_flush_ns {
+        if self.flush.due(frame.t_ns) {
             self.mcap.flush()?;
-            self.next_flush_ns += FLUSH_INTERVAL_NS;
+            self.flush.advance();
         }
         Ok(())
     }
@@ -235,7 +256,24 @@ impl<W: Write + Seek> Observer for Recorder<W> {
         self.write_frame(frame).map_err(|e| e.to_string())
     }
 
+    fn wants_poses(&self, t_ns: u64) -> bool {
+        self.tf_schedule().is_some_and(|tf| tf.due(t_ns))
+    }
+
     fn event(&mut self, t_ns: u64, level: Level, message: &str) -> Result<(), String> {
+        self.write_event(t_ns, level, message)
+            .map_err(|e| e.to_string())
+    }
+}
+
+impl<W: Write + Seek> Recorder<W> {
+    /// Writes `message` on `/events` at `t_ns`, as a `foxglove.Log`.
+    pub(super) fn write_event(
+        &mut self,
+        t_ns: u64,
+        level: Level,
+        message: &str,
+    ) -> Result<(), RecordError> {
         let log = serde_json::json!({
             "timestamp": {"sec": t_ns / NS_PER_S, "nsec": t_ns % NS_PER_S},
             "level": level as u8,
@@ -245,7 +283,6 @@ impl<W: Write + Seek> Observer for Recorder<W> {
             "line": 0,
         });
         self.write_json(self.events, t_ns, &log)
-            .map_err(|e| e.to_string())
     }
 }
 
@@ -263,6 +300,14 @@ fn add_json_channel<W: Write + Seek>(
     let title = schema["title"].as_str().unwrap_or(topic);
     let schema_id = mcap.add_schema(title, "jsonschema", schema.to_string().as_bytes())?;
     Ok(mcap.add_channel(schema_id, topic, "json", &BTreeMap::new())?)
+}
+
+/// Whether `a` and `b` encode alike: the same layout and bit for bit the
+/// same values (so 0.0 and −0.0 differ, and a NaN equals itself).
+fn same_signals(a: &Signals, b: &Signals) -> bool {
+    (std::ptr::eq(a.layout(), b.layout()) || a.layout() == b.layout())
+        && a.values().len() == b.values().len()
+        && a.values().iter().zip(b.values()).all(|(x, y)| x.to_bits() == y.to_bits())
 }
 
 /// `{"q":[…],"qd":[…],…}` into `out`, numbers in shortest round-trip form.

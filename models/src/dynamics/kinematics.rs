@@ -108,7 +108,13 @@ pub fn link_frames<D: Scalar>(robot: &Robot, q: &[D]) -> Vec<Frame<D>> {
 /// The tool-centre point in the base frame (m): the point `tool_m` given in
 /// the last link frame (zero for the flange itself).
 pub fn tcp_position<D: Scalar>(robot: &Robot, q: &[D], tool_m: &[f64; 3]) -> Vector3<D> {
-    flange(&link_frames(robot, q)).transform_point(&vector(tool_m))
+    tool_point(&link_frames(robot, q), tool_m)
+}
+
+/// The point `tool_m` of the last of the link `frames` ([`link_frames`]),
+/// in the base frame (m).
+pub fn tool_point<D: Scalar>(frames: &[Frame<D>], tool_m: &[f64; 3]) -> Vector3<D> {
+    flange(frames).transform_point(&vector(tool_m))
 }
 
 /// The geometric Jacobian of the tool-centre point, 6 × n, rows
@@ -120,11 +126,15 @@ pub fn tcp_position<D: Scalar>(robot: &Robot, q: &[D], tool_m: &[f64; 3]) -> Vec
 /// # Panics
 /// If `q` does not have one angle per joint.
 pub fn tcp_jacobian<D: Scalar>(robot: &Robot, q: &[D], tool_m: &[f64; 3]) -> Matrix6xX<D> {
-    let frames = link_frames(robot, q);
-    let p = flange(&frames).transform_point(&vector(tool_m));
-    let mut jacobian = Matrix6xX::zeros(robot.dof());
-    for i in 0..robot.dof() {
-        let (z, o) = joint_axis(&frames, i);
+    tool_jacobian(&link_frames(robot, q), tool_m)
+}
+
+/// [`tcp_jacobian`] from the link `frames` ([`link_frames`]).
+pub fn tool_jacobian<D: Scalar>(frames: &[Frame<D>], tool_m: &[f64; 3]) -> Matrix6xX<D> {
+    let p = tool_point(frames, tool_m);
+    let mut jacobian = Matrix6xX::zeros(frames.len());
+    for i in 0..frames.len() {
+        let (z, o) = joint_axis(frames, i);
         jacobian
             .fixed_view_mut::<3, 1>(0, i)
             .copy_from(&z.cross(&(p - o)));

@@ -1,6 +1,8 @@
 //! A serial arm with flexible joints, Spong's reduced model, integrated as
 //! an ODE: the analytic reference that the rapier arms are checked against.
 
+use std::sync::{Mutex, PoisonError};
+
 use nalgebra::{DMatrix, DVector, Rotation3, SymmetricEigen, UnitQuaternion, Vector3};
 
 use super::{
@@ -8,7 +10,7 @@ use super::{
 };
 use crate::dynamics::{
     Frame, Workspace, gravity_torque, kinetic_energy, link_frames, mass_matrix, potential_energy,
-    tcp_jacobian, tcp_position,
+    tool_jacobian, tool_point,
 };
 use crate::ode::Rk4;
 use crate::port::{Layout, Port};
@@ -55,6 +57,8 @@ pub struct FlexibleJointArm {
     state: Vec<f64>,
     /// The state being integrated, which becomes `state` if it stays finite.
     next_state: Vec<f64>,
+    /// The link frames at `state`'s q, for the outputs and poses.
+    frames: Vec<Frame<f64>>,
     /// M(q), C(q,q̇)q̇ and g(q) on reused buffers.
     dynamics: Workspace,
     /// The transmitted torques at the state of the last derivative.
@@ -114,6 +118,7 @@ impl FlexibleJointArm {
         let mut arm = FlexibleJointArm {
             robot: robot.clone(),
             next_state: state.clone(),
+            frames: link_frames(robot, q0),
             state,
             dynamics: Workspace::new(robot),
             spring: vec![0.0; n],
@@ -230,6 +235,13 @@ impl FlexibleJointArm {
         for (k, part) in [q, qd, theta, thetad].into_iter().enumerate() {
             self.state[k * n..(k + 1) * n].copy_from_slice(part);
         }
+        self.update_frames();
+    }
+
+    /// The link frames at the state's q, into `frames`.
+    fn update_frames(&mut self) {
+        let q = &self.state[..self.robot.dof()];
+        self.frames.copy_from_slice(self.dynamics.link_frames(q));
     }
 
     /// The energy stored in links, rotors and springs.
@@ -311,14 +323,8 @@ fn validate(robot: &Robot, q0: &[f64]) -> Result<(), InvalidParameter> {
     Ok(())
 }
 
-/// Transmitted torque K(θ − q) + D(θ̇ − q̇) of every joint at state x.
-fn spring_torques(robot: &Robot, x: &[f64]) -> Vec<f64> {
-    let mut spring = vec![0.0; robot.dof()];
-    spring_torques_into(robot, x, &mut spring);
-    spring
-}
-
-/// [`spring_torques`] into `spring`.
+/// Transmitted torque K(θ − q) + D(θ̇ − q̇) of every joint at state x, into
+/// `spring`.
 fn spring_torques_into(robot: &Robot, x: &[f64], spring: &mut [f64]) {
     let n = robot.dof();
     for (i, (s, joint)) in spring.iter_mut().zip(&robot.joints).enumerate() {
@@ -385,16 +391,17 @@ impl Plant for FlexibleJointArm {
             return Err(PlantError::NotFinite(format!("q, q̇, θ, θ̇ = {x:?}")));
         }
         std::mem::swap(&mut self.state, &mut self.next_state);
+        self.update_frames();
         Ok(())
     }
 
     fn output(&self, out: &mut [f64]) {
         let n = self.robot.dof();
-        let (q, qd) = (&self.state[..n], &self.state[n..2 * n]);
+        let qd = &self.state[n..2 * n];
         out[..4 * n].copy_from_slice(&self.state);
-        out[4 * n..5 * n].copy_from_slice(&spring_torques(&self.robot, &self.state));
-        let p = tcp_position(&self.robot, q, &self.tool_m);
-        let v = tcp_jacobian(&self.robot, q, &self.tool_m).fixed_rows::<3>(0)
+        spring_torques_into(&self.robot, &self.state, &mut out[4 * n..5 * n]);
+        let p = tool_point(&self.frames, &self.tool_m);
+        let v = tool_jacobian(&self.frames, &self.tool_m).fixed_rows::<3>(0)
             * DVector::from_column_slice(qd);
         out[5 * n..5 * n + 3].copy_from_slice(p.as_slice());
         out[5 * n + 3..].copy_from_slice(v.as_slice());
@@ -405,9 +412,7 @@ impl Plant for FlexibleJointArm {
     }
 
     fn poses(&self, out: &mut [Pose]) {
-        let n = self.robot.dof();
-        let frames = link_frames(&self.robot, &self.state[..n]);
-        for ((pose, frame), offset) in out.iter_mut().zip(&frames).zip(&self.body_offsets) {
+        for ((pose, frame), offset) in out.iter_mut().zip(&self.frames).zip(&self.body_offsets) {
             let body = frame.compose(offset);
             let rotation = UnitQuaternion::from_rotation_matrix(&Rotation3::from_matrix_unchecked(
                 body.rotation,
@@ -467,23 +472,34 @@ fn link_bodies(robot: &Robot) -> (Vec<Body>, Vec<Frame<f64>>) {
 }
 
 /// The gravity torques g(q) of a [`Robot`]'s links (the `Gravity` a
-/// PD-plus-gravity controller compensates), by [`gravity_torque`].
-#[derive(Debug, Clone)]
+/// PD-plus-gravity controller compensates), by [`gravity_torque`]'s
+/// Newton–Euler at rest on buffers kept from one call to the next.
+#[derive(Debug)]
 pub struct ArmGravity {
-    robot: Robot,
+    gravity_mps2: [f64; 3],
+    workspace: Mutex<Workspace>,
+    /// q̇ = q̈ = 0.
+    rest: Vec<f64>,
 }
 
 impl ArmGravity {
     /// The gravity model of `robot`.
     pub fn new(robot: Robot) -> Self {
-        ArmGravity { robot }
+        ArmGravity {
+            gravity_mps2: robot.gravity_mps2,
+            workspace: Mutex::new(Workspace::new(&robot)),
+            rest: vec![0.0; robot.dof()],
+        }
     }
 }
 
 impl Gravity for ArmGravity {
     /// g(q) = ∂V/∂q, from Newton–Euler at rest.
     fn torque(&self, q: &[f64], out: &mut [f64]) {
-        out.copy_from_slice(&gravity_torque(&self.robot, q));
+        // A panic elsewhere cannot leave the buffers inconsistent: every
+        // call overwrites them.
+        let mut workspace = self.workspace.lock().unwrap_or_else(PoisonError::into_inner);
+        workspace.inverse_dynamics(q, &self.rest, &self.rest, &self.gravity_mps2, out);
     }
 }
 
