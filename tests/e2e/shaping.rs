@@ -164,12 +164,13 @@ duration_s = 0.1
     assert_exit(&missing, 2);
 }
 
-#[test]
-fn the_bundled_payload_scenarios_show_the_seeds_claims() {
+/// The metrics of the bundled `{prefix}_{unshaped, zvd_plain,
+/// zvd_zero_time_delay, zvd_modified_zero_time_delay}` scenarios.
+fn payload_runs(prefix: &str) -> [serde_json::Value; 4] {
     let w = Workdir::new();
     let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios");
-    let run = |name: &str| -> serde_json::Value {
-        let file = root.join(format!("shaping_payload_mode_{name}.toml"));
+    ["unshaped", "zvd_plain", "zvd_zero_time_delay", "zvd_modified_zero_time_delay"].map(|name| {
+        let file = root.join(format!("{prefix}_{name}.toml"));
         let out = w.scenario(&[
             "run",
             file.to_str().unwrap(),
@@ -179,14 +180,16 @@ fn the_bundled_payload_scenarios_show_the_seeds_claims() {
         ]);
         assert_exit(&out, 0);
         json(&out)["metrics"].clone()
-    };
-    let unshaped = run("unshaped");
-    let (plain, ztd, mztd) = (
-        run("zvd_plain"),
-        run("zvd_zero_time_delay"),
-        run("zvd_modified_zero_time_delay"),
-    );
-    let get = |m: &serde_json::Value, k: &str| m[k].as_f64().unwrap_or_else(|| panic!("{k}: {m}"));
+    })
+}
+
+fn get(m: &serde_json::Value, k: &str) -> f64 {
+    m[k].as_f64().unwrap_or_else(|| panic!("{k}: {m}"))
+}
+
+#[test]
+fn the_bundled_payload_scenarios_show_the_seeds_claims() {
+    let [unshaped, plain, ztd, mztd] = payload_runs("shaping_payload_mode");
     let residual = get(&unshaped, "residual_vibration");
     for (name, m) in [("ZVD", &plain), ("ZTD", &ztd), ("MZTD", &mztd)] {
         assert!(
@@ -202,6 +205,23 @@ fn the_bundled_payload_scenarios_show_the_seeds_claims() {
     assert!(get(&ztd, "added_delay_s") <= 1e-9 && get(&mztd, "added_delay_s") <= 1e-9);
     // The smoothness claim of ch. 4.
     assert!(get(&mztd, "peak_reference_jerk") < get(&ztd, "peak_reference_jerk"));
+}
+
+#[test]
+fn on_the_rapier_arm_zvd_and_zero_time_delay_zvd_cut_the_payloads_vibration_tenfold() {
+    // The arm's own dynamics stand between the shaped path and the payload.
+    // ZVD and zero-time-delay ZVD still cut the residual vibration tenfold;
+    // the modified zero-time-delay ZVD, whose compensator cancels the mode
+    // exactly and so needs it exactly, comes to 9.7× (the gate holds it).
+    let [unshaped, plain, ztd, mztd] = payload_runs("rapier_ur16e_payload");
+    let residual = get(&unshaped, "residual_vibration");
+    for (name, m) in [("ZVD", &plain), ("ZTD", &ztd)] {
+        assert!(
+            get(m, "residual_vibration") < residual / 10.0,
+            "{name}: {m}"
+        );
+    }
+    assert!(get(&ztd, "added_delay_s") <= 1e-9 && get(&mztd, "added_delay_s") <= 1e-9);
 }
 
 #[test]
