@@ -35,19 +35,25 @@ fn frozen<D: Scalar>(value: D) -> D {
     D::from(value.re())
 }
 
-/// The bounds |x̃| ≤ (t_f/2)^k·limit of every joint, i.e. |q^(k)| ≤ limit
-/// for the ζ-scaled values x̃ = `scaled` of derivative order k = `order`
-/// (k = 0: physical values), into `out` (2 per joint): (±x̃ − (t_f/2)^k
-/// limit)/N with N = (t_f/2)^k limit frozen at the point of evaluation.
-/// The values are the fractions by which |q^(k)| exceeds the limit; the
-/// derivatives are those of the difference form, whose linearization is
-/// conservative ((t_f/2)^k is convex in t_f, so its tangent lies below it).
+/// The bounds |q^(k)| ≤ limit of every joint for the ζ-scaled values
+/// x̃ = `scaled` of derivative order k = `order` (k = 0: physical values),
+/// written in physical units, q^(k) = x̃/(t_f/2)^k, into `out` (2 per
+/// joint): (±x̃/(t_f/2)^k − limit)/limit, the fraction by which |q^(k)|
+/// exceeds the limit.
+///
+/// This form, not x̃ ≤ (t_f/2)^k·limit, is what the linearization sees:
+/// the tangent of (t_f/2)^k lies below it (convex), so in the product form
+/// every step may shorten t_f by at most a factor (k − 1)/k — 2/3 for the
+/// jerk — and the plan creeps down from the 10 s guess. In physical units a
+/// step can go as far as the limits allow, which the merit function then
+/// checks. Measured with `scenario plan`: wafer case 2 in 0.66 s instead
+/// of 1.1 s, the UR16e in 0.53 s instead of 1.0 s, case 1 in the same
+/// 0.9 s, each to a slightly shorter t_f.
 fn bounded<D: Scalar>(scaled: &[D], tf: D, order: i32, limits: &[f64], out: &mut [D]) {
     for ((pair, &v), &limit) in out.chunks_mut(2).zip(scaled).zip(limits) {
-        let bound = half_tf_power(tf, order) * limit;
-        let norm = frozen(bound);
-        pair[0] = (v - bound) / norm;
-        pair[1] = (-v - bound) / norm;
+        let physical = v / half_tf_power(tf, order);
+        pair[0] = (physical - limit) / limit;
+        pair[1] = (-physical - limit) / limit;
     }
 }
 

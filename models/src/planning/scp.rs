@@ -79,7 +79,7 @@ impl Default for ScpOptions {
             trust_region: 0.5,
             min_trust_region: 1e-7,
             max_trust_region: 1.0,
-            tolerance: 1e-4,
+            tolerance: 1e-5,
             feasibility_tolerance: 1e-5,
             dense_samples: 500,
         }
@@ -111,7 +111,7 @@ impl ScpOptions {
     }
 
     /// Converged when the predicted decrease of the merit is below
-    /// `tolerance`·(1 + |φ|) (default 10⁻⁴) with the step inside the trust
+    /// `tolerance`·(1 + |φ|) (default 10⁻⁵) with the step inside the trust
     /// region, and every violation below `feasibility` (default 10⁻⁵, a
     /// fraction of each constraint's scale).
     pub fn tolerance(mut self, tolerance: f64, feasibility: f64) -> Self {
