@@ -119,6 +119,21 @@ pub struct Frame<'a> {
     pub poses: &'a [Pose],
 }
 
+impl<'a> Frame<'a> {
+    /// The six signal groups, in the order of the fields (and of
+    /// [`crate::record::topics::FRAME`]).
+    pub fn signals(&self) -> [Signals<'a>; 6] {
+        [
+            self.reference,
+            self.plant,
+            self.sensed,
+            self.command,
+            self.applied,
+            self.internal,
+        ]
+    }
+}
+
 /// Severity of an [`Observer::event`], as foxglove.Log levels.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Level {

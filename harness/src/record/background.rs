@@ -158,14 +158,7 @@ impl<W: Write + Seek + Send + 'static> Observer for BackgroundRecorder<W> {
             poses: Vec::new(),
         });
         tick.t_ns = frame.t_ns;
-        let parts = [
-            frame.reference,
-            frame.plant,
-            frame.sensed,
-            frame.command,
-            frame.applied,
-            frame.internal,
-        ];
+        let parts = frame.signals();
         for (values, signals) in tick.values.iter_mut().zip(parts) {
             values.clear();
             values.extend_from_slice(signals.values());

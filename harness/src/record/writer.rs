@@ -218,14 +218,7 @@ impl<W: Write + Seek> Recorder<W> {
 
     /// Writes one tick.
     pub(super) fn write_frame(&mut self, frame: &Frame) -> Result<(), RecordError> {
-        let parts = [
-            frame.reference,
-            frame.plant,
-            frame.sensed,
-            frame.command,
-            frame.applied,
-            frame.internal,
-        ];
+        let parts = frame.signals();
         for (k, signals) in parts.iter().enumerate() {
             // Sensors and actuators often pass their signals through
             // untouched: then the previous part's text is this one's too.
