@@ -316,7 +316,8 @@ mod tests {
             full: Arc::clone(&full),
         };
         // The header and schemas are written when the recorder is made; the
-        // first chunk at the first flush (0.25 s) meets the full disk.
+        // first chunk's compressed data — streamed out as zstd fills a block,
+        // at the first flush (0.25 s) at the latest — meets the full disk.
         let mut run = assemble::run(&bundled("pd_ur16e_joint_move"));
         let layouts = assemble::recorded_layouts(&run);
         let recorder = Recorder::new(sink, &layouts, run.plant.bodies(), &info()).unwrap();
@@ -327,8 +328,8 @@ mod tests {
             panic!("the run completed on a full disk");
         };
         assert!(reason.starts_with("recording: ") && reason.contains("no space left"), "{reason}");
-        // Told at a tick after the flush, within the batches queued ahead.
-        assert!(*t_s >= 0.25 && *t_s < 0.25 + 1e-3 * (BATCH * (QUEUE_BATCHES + 2)) as f64, "{t_s}");
+        // Told within the batches the master may have queued ahead.
+        assert!(*t_s < 0.25 + 1e-3 * (BATCH * (QUEUE_BATCHES + 2)) as f64, "{t_s}");
         let error = recorder.finish(0, &serde_json::json!({}), &outcome).err().expect("an error");
         assert!(error.to_string().contains("no space left"), "{error}");
     }
