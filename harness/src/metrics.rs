@@ -20,7 +20,9 @@
 //! - **Final value** `y_final` = the last sample of the *target* `r_{n−1}`,
 //!   not of the response: a response that stops short of the target is
 //!   scored against where it should have gone.
-//! - **Step** `Δ = y_final − y_init`; **normalized response**
+//! - **Step** `Δ = y_final − y_init`, taken as 0 when it is lost in the
+//!   response (|Δ| ≤ 10⁻⁶ of the peak deviation, [`step_end`]);
+//!   **normalized response**
 //!   `ρ(t) = (y(t) − y_init) / Δ`, which rises from 0 to 1 whatever the sign
 //!   of the step ([`normalized`]).
 //! - **Window**: only samples with `t_k ≥ t0` count for the step-response
@@ -279,10 +281,10 @@ pub struct StepInfo {
 /// following the conventions of the [module documentation](self).
 ///
 /// With `y_init` = [`initial_value`]`(t, y, t0)`, `y_final` = the last
-/// target sample and `band` = [`settling_band_width`]`(y_init, y_final,
-/// settling_band)`:
+/// target sample, `y_step` = [`step_end`]`(t, y, t0, y_init, y_final)` and
+/// `band` = [`settling_band_width`]`(y_init, y_step, settling_band)`:
 ///
-/// - the step-response scores are [`step_info`]`(t, y, t0, y_init, y_final,
+/// - the step-response scores are [`step_info`]`(t, y, t0, y_init, y_step,
 ///   settling_band)`;
 /// - `steady_state_error` = [`steady_state_error`]`(y, y_final)`;
 /// - `settling_time_after_end_s` = [`settling_time_from`]`(t, y, t_end,
@@ -334,8 +336,9 @@ pub fn score(traces: &Traces, spec: &ScoreSpec) -> Scores {
     let t_end = spec.motion_end_s;
     let y_init = initial_value(t, y, t0);
     let y_final = target.last().copied().unwrap_or(f64::NAN);
-    let band = settling_band_width(y_init, y_final, spec.settling_band);
-    let step = step_info(t, y, t0, y_init, y_final, spec.settling_band);
+    let y_step = step_end(t, y, t0, y_init, y_final);
+    let band = settling_band_width(y_init, y_step, spec.settling_band);
+    let step = step_info(t, y, t0, y_init, y_step, spec.settling_band);
     let error = tracking_error(y, target);
 
     Scores {
@@ -362,6 +365,24 @@ pub fn score(traces: &Traces, spec: &ScoreSpec) -> Scores {
         } else {
             max_abs(target_jerk)
         },
+    }
+}
+
+/// A step no larger than this fraction of the response's peak deviation
+/// from `y_init` is no step ([`step_end`]).
+pub const NEGLIGIBLE_STEP: f64 = 1e-6;
+
+/// Where the step of the step-response scores ends: `y_final`, or `y_init`
+/// (Δ = 0, no step) when |Δ| ≤ [`NEGLIGIBLE_STEP`] · max_k |y_k − y_init|
+/// over the samples with `t_k ≥ t0` — a vibration scored against the value
+/// it started from, whose rounding-sized Δ would otherwise scale its
+/// overshoot to 10¹⁵ %.
+pub fn step_end(t: &[f64], y: &[f64], t0: f64, y_init: f64, y_final: f64) -> f64 {
+    let (deviation, _) = peak(t, y, t0, y_init);
+    if (y_final - y_init).abs() <= NEGLIGIBLE_STEP * deviation {
+        y_init
+    } else {
+        y_final
     }
 }
 
@@ -915,6 +936,49 @@ mod tests {
         assert_eq!(scores.tracking_error_max, 1.0);
         assert!(scores.peak_effort.is_nan());
         assert!(scores.peak_effort_rate.is_nan());
+    }
+
+    #[test]
+    fn a_vibration_scored_against_where_it_started_has_no_step() {
+        // A decaying 2 Hz vibration of 1 m/s² around its start, y_init = 1e-15
+        // (rounding), scored against the target 0: Δ = −1e-15 is no step, so
+        // the normalized scores are undefined, not 10¹⁷ %; the residual
+        // vibration is measured from the target as ever.
+        let t = grid(1e-3, 3001);
+        let y: Vec<f64> = t
+            .iter()
+            .map(|&t| 1e-15 + (-t).exp() * (std::f64::consts::TAU * 2.0 * t).sin())
+            .collect();
+        let traces = Traces {
+            target: vec![0.0; t.len()],
+            t_s: t,
+            response: y,
+            effort: vec![],
+            target_jerk: vec![],
+        };
+        let spec = ScoreSpec {
+            motion_start_s: 0.0,
+            motion_end_s: 1.0,
+            settling_band: 0.02,
+            unshaped_end_s: 1.0,
+        };
+        let scores = score(&traces, &spec);
+        for (name, value) in [
+            ("overshoot", scores.overshoot_pct),
+            ("undershoot", scores.undershoot_pct),
+            ("rise time", scores.rise_time_s),
+            ("settling time", scores.settling_time_s),
+        ] {
+            assert!(value.is_nan(), "{name}: {value}");
+        }
+        assert!(scores.peak > 0.8 && scores.peak < 1.0, "{}", scores.peak);
+        // After t_end = 1 s the first crest, near t = 1.12 s, is the largest:
+        // inside the envelope e^{−t} between 1 s and 1.125 s.
+        let r = scores.residual_vibration;
+        assert!(r > 0.99 * (-1.125f64).exp() && r < (-1.0f64).exp(), "{r}");
+        // A step just above the threshold is a step.
+        assert_eq!(step_end(&[0.0, 1.0], &[0.0, 1.0], 0.0, 0.0, 2e-6), 2e-6);
+        assert_eq!(step_end(&[0.0, 1.0], &[0.0, 1.0], 0.0, 0.0, 5e-7), 0.0);
     }
 
     #[test]
