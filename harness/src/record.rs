@@ -20,6 +20,10 @@
 //! scenario file as an attachment. Chunks are zstd-compressed and closed
 //! every [`FLUSH_INTERVAL_NS`] of simulation time, so a run killed midway
 //! leaves a file readable up to the last flush.
+//!
+//! [`Recorder`] writes on the thread that calls it; `scenario run` wraps it
+//! in a [`BackgroundRecorder`], which writes the same file on a thread of
+//! its own while the master simulates on.
 
 mod background;
 mod path;

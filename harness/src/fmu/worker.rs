@@ -283,7 +283,7 @@ impl Backend for Worker {
 
 impl Drop for Worker {
     /// Asks the worker to terminate the FMU and quit; kills it if it does
-    /// not within [`QUIT_TIMEOUT`].
+    /// not within `QUIT_TIMEOUT` (5 s).
     fn drop(&mut self) {
         if matches!(self.child.try_wait(), Ok(Some(_))) {
             return;

@@ -211,6 +211,24 @@ impl<W: Write + Seek> Recorder<W> {
         self.write(channel, t_ns)
     }
 
+    /// Writes `message` on `/events` at `t_ns`, as a `foxglove.Log`.
+    pub(super) fn write_event(
+        &mut self,
+        t_ns: u64,
+        level: Level,
+        message: &str,
+    ) -> Result<(), RecordError> {
+        let log = serde_json::json!({
+            "timestamp": {"sec": t_ns / NS_PER_S, "nsec": t_ns % NS_PER_S},
+            "level": level as u8,
+            "message": message,
+            "name": "settle",
+            "file": "",
+            "line": 0,
+        });
+        self.write_json(self.events, t_ns, &log)
+    }
+
     /// When `/tf` is next written; `None` if the run has no `/tf`.
     pub(super) fn tf_schedule(&self) -> Option<Every> {
         self.tf.as_ref().map(|_| self.tf_schedule)
@@ -259,25 +277,6 @@ impl<W: Write + Seek> Observer for Recorder<W> {
     }
 }
 
-impl<W: Write + Seek> Recorder<W> {
-    /// Writes `message` on `/events` at `t_ns`, as a `foxglove.Log`.
-    pub(super) fn write_event(
-        &mut self,
-        t_ns: u64,
-        level: Level,
-        message: &str,
-    ) -> Result<(), RecordError> {
-        let log = serde_json::json!({
-            "timestamp": {"sec": t_ns / NS_PER_S, "nsec": t_ns % NS_PER_S},
-            "level": level as u8,
-            "message": message,
-            "name": "settle",
-            "file": "",
-            "line": 0,
-        });
-        self.write_json(self.events, t_ns, &log)
-    }
-}
 
 /// A schema shipped as JSON text.
 fn parse_schema(text: &str) -> Value {
