@@ -378,6 +378,10 @@ mod tests {
         let (ztd, mztd) = (residual(&ztd_profile), residual(&mztd_profile));
         for (name, r) in [("ZVD", plain), ("ZTD", ztd), ("MZTD", mztd)] {
             assert!(r < unshaped / 10.0, "{name}: {r} vs unshaped {unshaped}");
+            // On the very mode it was designed for, each cancels it but for
+            // the integration's error (measured: ZVD 7e-8, ZTD 1e-6, MZTD
+            // 3e-7 of the unshaped residual).
+            assert!(r < 1e-5 * unshaped, "{name}: {r} vs unshaped {unshaped}");
         }
         assert!(peak_jerk(&mztd_profile) < peak_jerk(&ztd_profile));
     }
