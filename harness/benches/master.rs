@@ -95,16 +95,12 @@ fn six_axis(c: &mut Criterion) {
         group.throughput(Throughput::Elements(clock.duration_ns / clock.step_ns + 1));
         let recorder = |run: &harness::cosim::Run| {
             let layouts = assemble::recorded_layouts(run);
-            let bodies = run.plant.bodies().to_vec();
-            let recorder =
-                Recorder::new(Cursor::new(Vec::new()), &layouts, &bodies, &info()).unwrap();
-            (recorder, layouts)
+            Recorder::new(Cursor::new(Vec::new()), &layouts, run.plant.bodies(), &info()).unwrap()
         };
         group.bench_function(name, |b| {
             b.iter(|| {
                 let mut run = assemble::run(&scenario);
-                let (recorder, layouts) = recorder(&run);
-                let mut recorder = BackgroundRecorder::start(recorder, &layouts);
+                let mut recorder = BackgroundRecorder::start(recorder(&run));
                 let outcome = simulate(&mut run, &mut recorder);
                 recorder
                     .finish(0, &serde_json::json!({}), &outcome)
@@ -114,7 +110,7 @@ fn six_axis(c: &mut Criterion) {
         group.bench_function(format!("{name}/recording_inline"), |b| {
             b.iter(|| {
                 let mut run = assemble::run(&scenario);
-                let mut recorder = recorder(&run).0;
+                let mut recorder = recorder(&run);
                 let outcome = simulate(&mut run, &mut recorder);
                 recorder
                     .finish(0, &serde_json::json!({}), &outcome)

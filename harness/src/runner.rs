@@ -82,9 +82,13 @@ pub fn run_scenario(
         .out
         .clone()
         .unwrap_or_else(|| next_run_path(&options.runs_dir, &scenario.name));
-    let layouts = assemble::recorded_layouts(&run);
-    let recorder = Recorder::create(&out, &layouts, run.plant.bodies(), &info)?;
-    let recorder = BackgroundRecorder::start(recorder, &layouts);
+    let recorder = Recorder::create(
+        &out,
+        &assemble::recorded_layouts(&run),
+        run.plant.bodies(),
+        &info,
+    )?;
+    let recorder = BackgroundRecorder::start(recorder);
     let mut observers = (recorder, TraceCollector::new(&plan));
     let outcome = simulate(&mut run, &mut observers);
     let (recorder, collector) = observers;

@@ -159,6 +159,12 @@ pub fn python_check(file: &Path, truncated: bool) -> serde_json::Value {
     report
 }
 
+/// The one JSON object a command printed on stdout.
+pub fn json(output: &Output) -> serde_json::Value {
+    serde_json::from_str(text(output).0.trim())
+        .unwrap_or_else(|e| panic!("{e}: {:?}", text(output)))
+}
+
 /// Every message payload of a recording, by topic, in order.
 pub fn payloads(file: &Path) -> BTreeMap<String, Vec<(u64, Vec<u8>)>> {
     let bytes = std::fs::read(file).unwrap();

@@ -4,7 +4,7 @@
 
 use std::path::Path;
 
-use crate::{Workdir, assert_exit, text};
+use crate::{Workdir, assert_exit, json, text};
 
 /// The bundled scenario `name`, copied into `w`'s `scenarios/`.
 fn bundled(w: &Workdir, name: &str) -> String {
@@ -13,11 +13,6 @@ fn bundled(w: &Workdir, name: &str) -> String {
         std::fs::read_to_string(root.join("scenarios").join(format!("{name}.toml"))).unwrap();
     w.write(&format!("scenarios/{name}.toml"), &source);
     source
-}
-
-fn json(output: &std::process::Output) -> serde_json::Value {
-    serde_json::from_str(text(output).0.trim())
-        .unwrap_or_else(|e| panic!("{e}: {:?}", text(output)))
 }
 
 #[test]

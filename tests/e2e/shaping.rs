@@ -1,11 +1,6 @@
 //! Input shaping from the command line: `shaper` and `identify`.
 
-use crate::{Workdir, assert_exit, text};
-
-fn json(output: &std::process::Output) -> serde_json::Value {
-    serde_json::from_str(text(output).0.trim())
-        .unwrap_or_else(|e| panic!("{e}: {}", text(output).0))
-}
+use crate::{Workdir, assert_exit, json, text};
 
 #[test]
 fn zvd_for_the_seeds_payload_gives_its_time_scales() {

@@ -9,7 +9,7 @@ use std::sync::mpsc::{Receiver, SyncSender, sync_channel};
 use std::thread::JoinHandle;
 
 use models::plant::Pose;
-use models::port::{Layout, Signals};
+use models::port::Signals;
 use serde_json::Value;
 
 use super::Every;
@@ -66,16 +66,14 @@ struct Tick {
 }
 
 impl<W: Write + Seek + Send + 'static> BackgroundRecorder<W> {
-    /// Moves `recorder` to a thread of its own; `layouts` are those it was
-    /// made with.
-    pub fn start(recorder: Recorder<W>, layouts: &[Layout; 6]) -> Self {
+    /// Moves `recorder` to a thread of its own.
+    pub fn start(recorder: Recorder<W>) -> Self {
         let tf = recorder.tf_schedule();
         let (queue, inbox) = sync_channel(QUEUE_BATCHES);
         let (recycle, spare) = sync_channel(QUEUE_BATCHES * BATCH);
-        let layouts = layouts.clone();
         let thread = std::thread::Builder::new()
             .name("recorder".into())
-            .spawn(move || write_all(recorder, &layouts, &inbox, &recycle))
+            .spawn(move || write_all(recorder, &inbox, &recycle))
             .expect("spawning the recorder thread");
         BackgroundRecorder {
             writer: Some(Writer { queue, thread }),
@@ -191,10 +189,10 @@ impl<W: Write + Seek + Send + 'static> Observer for BackgroundRecorder<W> {
 /// finished, or the first error.
 fn write_all<W: Write + Seek>(
     mut recorder: Recorder<W>,
-    layouts: &[Layout; 6],
     inbox: &Receiver<Vec<Message>>,
     recycle: &SyncSender<Tick>,
 ) -> Result<Recorder<W>, RecordError> {
+    let layouts = recorder.layouts().clone();
     for message in inbox.iter().flatten() {
         match message {
             Message::Tick(tick) => {
@@ -259,7 +257,7 @@ mod tests {
         let recorder = Recorder::new(sink, &layouts, run.plant.bodies(), &info()).unwrap();
         let end = serde_json::json!({});
         if background {
-            let mut recorder = BackgroundRecorder::start(recorder, &layouts);
+            let mut recorder = BackgroundRecorder::start(recorder);
             let outcome = simulate(&mut run, &mut recorder);
             let sink = recorder.finish(0, &end, &outcome);
             (outcome, sink)
@@ -322,7 +320,7 @@ mod tests {
         let layouts = assemble::recorded_layouts(&run);
         let recorder = Recorder::new(sink, &layouts, run.plant.bodies(), &info()).unwrap();
         full.store(true, Ordering::SeqCst);
-        let mut recorder = BackgroundRecorder::start(recorder, &layouts);
+        let mut recorder = BackgroundRecorder::start(recorder);
         let outcome = simulate(&mut run, &mut recorder);
         let Outcome::Failed { t_s, reason } = &outcome else {
             panic!("the run completed on a full disk");

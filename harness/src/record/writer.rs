@@ -62,6 +62,8 @@ pub struct Recorder<W: Write + Seek> {
     frame_channels: [u16; 6],
     events: u16,
     metrics: u16,
+    /// The layouts of the six per-tick groups, in [`Frame`]'s order.
+    layouts: [Layout; 6],
     /// The `/tf` channel and the bodies it shows, for plants with a 3D picture.
     tf: Option<(u16, Vec<Body>)>,
     sequence: u32,
@@ -148,6 +150,7 @@ impl<W: Write + Seek> Recorder<W> {
         })?;
         let mut recorder = Recorder {
             mcap,
+            layouts: layouts.clone(),
             frame_channels,
             events,
             metrics,
@@ -227,6 +230,11 @@ impl<W: Write + Seek> Recorder<W> {
             "line": 0,
         });
         self.write_json(self.events, t_ns, &log)
+    }
+
+    /// The layouts of the six per-tick groups it was made with.
+    pub(super) fn layouts(&self) -> &[Layout; 6] {
+        &self.layouts
     }
 
     /// When `/tf` is next written; `None` if the run has no `/tf`.

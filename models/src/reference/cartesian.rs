@@ -15,7 +15,7 @@
 //! along the frame's x and y axes) by the same displacement; three
 //! non-collinear points fix a rigid pose.
 
-use nalgebra::{DMatrix, DVector, Vector3};
+use nalgebra::{DMatrix, DVector, Dyn, SVD, Vector3};
 use num_dual::Dual3_64;
 
 use super::{Profile, Reference, ReferenceSample};
@@ -103,11 +103,9 @@ fn damped_step(j: DMatrix<f64>, e: &DVector<f64>, lambda: f64) -> DVector<f64> {
     v_t.transpose() * gains
 }
 
-/// The minimum-norm least-squares x of J x = b (J⁺ b, by SVD).
-fn solve_min_norm(j: &DMatrix<f64>, b: &DVector<f64>) -> Vec<f64> {
-    j.clone()
-        .svd(true, true)
-        .solve(b, 1e-10)
+/// The minimum-norm least-squares x of J x = b (J⁺ b), from the SVD of J.
+fn solve_min_norm(svd: &SVD<f64, Dyn, Dyn>, b: &DVector<f64>) -> Vec<f64> {
+    svd.solve(b, 1e-10)
         .expect("SVD with both factors computed")
         .iter()
         .copied()
@@ -229,7 +227,7 @@ impl<P: Profile + Send> Reference for CartesianLine<P> {
             DVector::from_iterator(3 * self.points.len(), self.points.iter().flat_map(|_| [step.x, step.y, step.z]))
         };
         let q = self.joints_at(s).unwrap_or_else(|| panic!("the line leaves the arm's reach at s = {s}"));
-        let j = points_jacobian(&self.robot, &q, &self.points);
+        let j = points_jacobian(&self.robot, &q, &self.points).svd(true, true);
         let qd = solve_min_norm(&j, &along(ds));
         let zero = vec![0.0; q.len()];
         let qdd = solve_min_norm(&j, &(along(dds) - curvature_terms(&self.robot, &self.points, &q, &qd, &zero, 2)));
