@@ -160,21 +160,34 @@ duration_s = 0.1
 }
 
 /// The metrics of the bundled `{prefix}_{unshaped, zvd_plain,
-/// zvd_zero_time_delay, zvd_modified_zero_time_delay}` scenarios.
+/// zvd_zero_time_delay, zvd_modified_zero_time_delay}` scenarios, each with
+/// `peak_joint_acceleration`, the largest |q̈| of its recorded `/reference`.
 fn payload_runs(prefix: &str) -> [serde_json::Value; 4] {
     let w = Workdir::new();
     let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios");
-    ["unshaped", "zvd_plain", "zvd_zero_time_delay", "zvd_modified_zero_time_delay"].map(|name| {
+    [
+        "unshaped",
+        "zvd_plain",
+        "zvd_zero_time_delay",
+        "zvd_modified_zero_time_delay",
+    ]
+    .map(|name| {
         let file = root.join(format!("{prefix}_{name}.toml"));
-        let out = w.scenario(&[
-            "run",
-            file.to_str().unwrap(),
-            "--json",
-            "--runs-dir",
-            "runs",
-        ]);
+        let recording = format!("{name}.mcap");
+        let out = w.scenario(&["run", file.to_str().unwrap(), "--json", "--out", &recording]);
         assert_exit(&out, 0);
-        json(&out)["metrics"].clone()
+        let references = &crate::payloads(&w.path().join(&recording))["/reference"];
+        let peak = references
+            .iter()
+            .flat_map(|(_, data)| {
+                let r: serde_json::Value = serde_json::from_slice(data).unwrap();
+                let qdd = r["qdd"].as_array().unwrap().clone();
+                qdd.into_iter().map(|x| x.as_f64().unwrap().abs())
+            })
+            .fold(0.0, f64::max);
+        let mut metrics = json(&out)["metrics"].clone();
+        metrics["peak_joint_acceleration"] = peak.into();
+        metrics
     })
 }
 
@@ -203,20 +216,26 @@ fn the_bundled_payload_scenarios_show_the_seeds_claims() {
 }
 
 #[test]
-fn on_the_rapier_arm_zvd_and_zero_time_delay_zvd_cut_the_payloads_vibration_tenfold() {
-    // The arm's own dynamics stand between the shaped path and the payload.
-    // ZVD and zero-time-delay ZVD still cut the residual vibration tenfold;
-    // the modified zero-time-delay ZVD, whose compensator cancels the mode
-    // exactly and so needs it exactly, comes to 9.7× (the gate holds it).
+fn on_the_rapier_arm_every_shaping_cuts_the_payloads_vibration_tenfold() {
+    // The arm's own dynamics stand between the shaped path and the payload:
+    // a flexible-joint UR16e under backstepping, the payload on a leaf
+    // spring (one mode, identified on the arm as the seed did). All three
+    // shaped moves still cut the residual vibration tenfold, the
+    // zero-time-delay ones end on time, and the modified one accelerates
+    // the joints less (α′ > α, seed eq. 4.11).
     let [unshaped, plain, ztd, mztd] = payload_runs("rapier_ur16e_payload");
     let residual = get(&unshaped, "residual_vibration");
-    for (name, m) in [("ZVD", &plain), ("ZTD", &ztd)] {
+    for (name, m) in [("ZVD", &plain), ("ZTD", &ztd), ("MZTD", &mztd)] {
         assert!(
             get(m, "residual_vibration") < residual / 10.0,
             "{name}: {m}"
         );
     }
     assert!(get(&ztd, "added_delay_s") <= 1e-9 && get(&mztd, "added_delay_s") <= 1e-9);
+    assert!(
+        get(&mztd, "peak_joint_acceleration") < get(&ztd, "peak_joint_acceleration"),
+        "MZTD {mztd}\nZTD {ztd}"
+    );
 }
 
 #[test]
@@ -245,5 +264,8 @@ fn the_payload_arm_is_at_rest_until_its_move_starts() {
             a.into_iter().map(|x| x.as_f64().unwrap().abs())
         })
         .fold(0.0, f64::max);
-    assert!(worst < 1e-6, "the payload shook by {worst} m/s² before the move");
+    assert!(
+        worst < 1e-6,
+        "the payload shook by {worst} m/s² before the move"
+    );
 }

@@ -33,9 +33,9 @@
 //! (J = N² J_m) is N times the true coupling J_m·N — right only for a
 //! direct drive. The rotor is drawn on its joint, turned by θ from link
 //! i−1. A flexible link is a beam lumped into rigid segments joined by
-//! revolute spring-dampers ([`BeamParams`]); a payload is a mass on an
-//! isotropic spring-damper ([`PayloadParams`]). Every arm starts at rest,
-//! each rotor at θ = q + g(q)/K, so that τ = g(q₀)
+//! revolute spring-dampers ([`BeamParams`]); a payload is a mass on a
+//! spring-damper, isotropic along its flexible axes ([`PayloadParams`]).
+//! Every arm starts at rest, each rotor at θ = q + g(q)/K, so that τ = g(q₀)
 //! (`holding_torque_nm`) holds it, as the ODE arm
 //! [`crate::plant::FlexibleJointArm`] starts.
 //!
@@ -129,7 +129,7 @@ mod testing;
 pub use beam::{BeamParams, CANTILEVER_BETA1_L};
 pub use joint_arm::{FlexibleJointArmParams, RapierFlexibleJointArm};
 pub use link_arm::{FlexibleLinkArmParams, FlexibleLinkParams, RapierFlexibleLinkArm};
-pub use payload::PayloadParams;
+pub use payload::{Axes, PayloadParams};
 
 #[cfg(test)]
 mod tests {
@@ -167,6 +167,7 @@ mod tests {
             damping_ratio: 0.04,
             offset_m: [0.0, 0.0, 0.2],
             radius_m: 0.05,
+            flexible_axes: Default::default(),
         }
     }
 

@@ -1,5 +1,6 @@
-//! A flexible payload: a mass on an isotropic spring-damper, mounted on the
-//! tool of an arm — the seed's ch. 4 end-effector (identified there as a
+//! A flexible payload: a mass on a spring-damper, isotropic along the axes
+//! it may move along and rigid along the others, mounted on the tool of an
+//! arm — the seed's ch. 4 end-effector (identified there as a
 //! second-order system of 2.55 Hz, ζ = 0.04, from an accelerometer at its
 //! tip).
 
@@ -28,6 +29,68 @@ pub struct PayloadParams {
     /// rotary inertia 2/5 m r² about its centre.
     #[serde(default = "default_radius_m")]
     pub radius_m: f64,
+    /// The axes of the mount frame the mass moves along on its springs;
+    /// along the others it is held rigidly (default all three). One axis
+    /// makes the payload a single mode, as a leaf spring or a parallel
+    /// flexure is.
+    #[serde(default)]
+    pub flexible_axes: Axes,
+}
+
+/// A set of the axes x, y, z of a frame, at least one, written as a list of
+/// their names (`["x", "z"]`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Axes([bool; 3]);
+
+impl Axes {
+    /// The names, in the order of the axes.
+    const NAMES: [&'static str; 3] = ["x", "y", "z"];
+
+    /// Per axis x, y, z, whether it is in the set.
+    pub fn contains(&self) -> [bool; 3] {
+        self.0
+    }
+}
+
+impl Default for Axes {
+    /// All three.
+    fn default() -> Self {
+        Axes([true; 3])
+    }
+}
+
+impl Serialize for Axes {
+    fn serialize<S: serde::Serializer>(&self, serializer: S) -> Result<S::Ok, S::Error> {
+        let names: Vec<&str> = (0..3)
+            .filter(|&i| self.0[i])
+            .map(|i| Self::NAMES[i])
+            .collect();
+        names.serialize(serializer)
+    }
+}
+
+impl<'de> Deserialize<'de> for Axes {
+    fn deserialize<D: serde::Deserializer<'de>>(deserializer: D) -> Result<Self, D::Error> {
+        use serde::de::Error;
+        let names = Vec::<String>::deserialize(deserializer)?;
+        let mut set = [false; 3];
+        for name in &names {
+            let Some(i) = Self::NAMES.iter().position(|n| n == name) else {
+                return Err(D::Error::custom(format!(
+                    "unknown axis \"{name}\", expected \"x\", \"y\" or \"z\""
+                )));
+            };
+            if std::mem::replace(&mut set[i], true) {
+                return Err(D::Error::custom(format!("axis \"{name}\" is named twice")));
+            }
+        }
+        if names.is_empty() {
+            return Err(D::Error::custom(
+                "name at least one axis of \"x\", \"y\", \"z\"",
+            ));
+        }
+        Ok(Axes(set))
+    }
 }
 
 fn default_radius_m() -> f64 {
@@ -93,8 +156,9 @@ impl Accelerometer {
     }
 }
 
-/// A point mass m on three perpendicular springs k and dampers c along the
-/// axes of its mount frame on the tool:
+/// A point mass m on perpendicular springs k and dampers c along the
+/// flexible axes of its mount frame on the tool, held rigidly along the
+/// others:
 ///
 /// ```text
 /// m (ä_mount + s̈) = −k s − c ṡ + m g     (s the deflection, mount frame)
@@ -102,15 +166,17 @@ impl Accelerometer {
 ///
 /// so that with the mount held still each axis is the second-order system
 /// s̈ + 2ζω_n ṡ + ω_n² s = 0 (seed ch. 4, eq. 4.1 with K = 1). The mass is a
-/// multibody link free in translation relative to the tool; the spring and
-/// damper forces are explicit (symplectic Euler with the rest of the arm: no
-/// numerical damping, so the configured ζ is the simulated one, FACTS.md),
-/// applied to the mass and, reversed, to the tool at the mass's position.
+/// multibody link free in translation along those axes relative to the
+/// tool; the spring and damper forces are explicit (symplectic Euler with
+/// the rest of the arm: no numerical damping, so the configured ζ is the
+/// simulated one, FACTS.md), applied to the mass and, reversed, to the tool
+/// at the mass's position.
 pub(super) struct Payload {
     mount: RigidBodyHandle,
     mount_frame: Iso,
     mass: RigidBodyHandle,
-    dofs: [Dof; 3],
+    /// The coordinates along the flexible axes, with their axis indices.
+    dofs: Vec<(usize, Dof)>,
     params: PayloadParams,
     accelerometer: Accelerometer,
 }
@@ -130,7 +196,7 @@ impl Payload {
         let mass = sim.body(mass_properties(m, [0.0; 3], [i, i, i, 0.0, 0.0, 0.0]));
         let mount_frame =
             tool_in_mount * Iso::from_translation(Vector::from_array(params.offset_m));
-        let dofs = sim.translational(mount, mass, mount_frame);
+        let dofs = sim.translational(mount, mass, mount_frame, params.flexible_axes.contains());
         Payload {
             mount,
             mount_frame,
@@ -141,15 +207,15 @@ impl Payload {
         }
     }
 
-    /// Deflects the spring to its static equilibrium under `gravity` in the
-    /// current pose, s = m Rᵀ g / k, the arm at rest; call
-    /// [`Sim::update_kinematics`] after.
+    /// Deflects the springs to their static equilibrium under `gravity` in
+    /// the current pose, s = m Rᵀ g / k along the flexible axes, the arm at
+    /// rest; call [`Sim::update_kinematics`] after.
     pub fn settle(&self, sim: &mut Sim, gravity_mps2: [f64; 3]) {
         let frame = sim.pose(self.mount) * self.mount_frame;
         let g = frame.rotation.inverse() * Vector::from_array(gravity_mps2);
-        let s = g * self.params.mass_kg / self.params.stiffness_n_per_m();
-        for (dof, x) in self.dofs.iter().zip(s.to_array()) {
-            sim.displace(*dof, x);
+        let s = (g * self.params.mass_kg / self.params.stiffness_n_per_m()).to_array();
+        for &(axis, dof) in &self.dofs {
+            sim.displace(dof, s[axis]);
         }
     }
 
@@ -159,13 +225,23 @@ impl Payload {
     }
 
     /// Deflection s of the mass from its relaxed position, in the mount
-    /// frame (m).
+    /// frame (m); 0 along a rigid axis.
     pub fn deflection(&self, sim: &Sim) -> Vector {
-        Vector::from_array(self.dofs.map(|d| sim.position(d)))
+        self.along_axes(|d| sim.position(d))
     }
 
     fn deflection_rate(&self, sim: &Sim) -> Vector {
-        Vector::from_array(self.dofs.map(|d| sim.velocity(d)))
+        self.along_axes(|d| sim.velocity(d))
+    }
+
+    /// The vector of `value` of each flexible axis's coordinate, 0 along the
+    /// rigid ones.
+    fn along_axes(&self, value: impl Fn(Dof) -> f64) -> Vector {
+        let mut v = [0.0; 3];
+        for &(axis, dof) in &self.dofs {
+            v[axis] = value(dof);
+        }
+        Vector::from_array(v)
     }
 
     /// Applies the spring and damper forces for the next step.
@@ -193,12 +269,16 @@ impl Payload {
         self.accelerometer.acceleration()
     }
 
-    /// The squared frequencies k (M⁻¹)_ss of the spring along each axis,
-    /// the rest of the arm free (rad²/s²): lower bounds of the arm's
-    /// highest mode, as in [`super::drive::Transmission::mode_squared`].
-    pub fn modes_squared(&self, sim: &mut Sim) -> [f64; 3] {
+    /// The squared frequencies k (M⁻¹)_ss of the spring along each
+    /// flexible axis, the rest of the arm free (rad²/s²): lower bounds of
+    /// the arm's highest mode, as in
+    /// [`super::drive::Transmission::mode_squared`].
+    pub fn modes_squared(&self, sim: &mut Sim) -> Vec<f64> {
         let k = self.params.stiffness_n_per_m();
-        self.dofs.map(|d| k * sim.inverse_inertia(d))
+        self.dofs
+            .iter()
+            .map(|&(_, d)| k * sim.inverse_inertia(d))
+            .collect()
     }
 }
 
@@ -215,6 +295,7 @@ mod tests {
             damping_ratio: 0.04,
             offset_m: [0.0, 0.0, 0.3],
             radius_m: 0.05,
+            flexible_axes: Axes::default(),
         }
     }
 
@@ -228,7 +309,7 @@ mod tests {
         let mut payload = Payload::attach(&mut sim, base, Iso::IDENTITY, &params);
         sim.finish();
         payload.settle(&mut sim, [0.0, 0.0, -9.81]);
-        sim.displace(payload.dofs[0], 0.01);
+        sim.displace(payload.dofs[0].1, 0.01);
         sim.update_kinematics();
         let h = 1e-3;
         let x: Vec<f64> = (0..4000)
@@ -250,5 +331,69 @@ mod tests {
         // Static sag m g / k, undisturbed by the swing along x.
         let sag = -9.81 / params.natural_frequency_rad_s().powi(2);
         assert!((payload.deflection(&sim).z - sag).abs() < 1e-9 * sag.abs().max(1.0));
+    }
+
+    #[test]
+    fn a_payload_flexible_along_one_axis_is_held_along_the_others() {
+        // On a leaf spring along x under gravity along −z and pushed along
+        // x, y and z at once: it rings along x at f_n and never leaves the
+        // x axis, no sag along z.
+        let params = PayloadParams {
+            flexible_axes: toml::from_str::<Holder>("axes = [\"x\"]").unwrap().axes,
+            ..seed_payload()
+        };
+        let mut sim = Sim::new([0.0, 0.0, -9.81]);
+        let base = sim.fixed();
+        let mut payload = Payload::attach(&mut sim, base, Iso::IDENTITY, &params);
+        sim.finish();
+        payload.settle(&mut sim, [0.0, 0.0, -9.81]);
+        assert_eq!(payload.dofs.len(), 1);
+        sim.displace(payload.dofs[0].1, 0.01);
+        sim.update_kinematics();
+        let h = 1e-3;
+        let start = sim.pose(payload.mass).translation;
+        let mut off_axis = 0.0f64;
+        let x: Vec<f64> = (0..4000)
+            .map(|_| {
+                payload.apply(&mut sim);
+                sim.add_force_at(
+                    payload.mass,
+                    Vector::new(0.0, 3.0, 5.0),
+                    sim.pose(payload.mass).translation,
+                );
+                sim.step(h).unwrap();
+                payload.record(&sim, h);
+                let moved = sim.pose(payload.mass).translation - start;
+                off_axis = off_axis.max(moved.y.abs()).max(moved.z.abs());
+                payload.deflection(&sim).x
+            })
+            .collect();
+        let fit = damped_oscillation(&x, h);
+        let f = fit.natural_frequency_rad_s / (2.0 * std::f64::consts::PI);
+        assert!((f - 2.55).abs() / 2.55 < 0.01, "f_n = {f} Hz");
+        assert!(off_axis < 1e-9, "the mass left the x axis by {off_axis} m");
+    }
+
+    #[derive(serde::Deserialize)]
+    struct Holder {
+        #[serde(default)]
+        axes: Axes,
+    }
+
+    #[test]
+    fn flexible_axes_are_one_to_three_named_axes() {
+        let parse = |text: &str| toml::from_str::<Holder>(text).map(|h| h.axes.contains());
+        assert_eq!(parse("").unwrap(), [true; 3]);
+        assert_eq!(parse("axes = [\"z\", \"x\"]").unwrap(), [true, false, true]);
+        for (text, says) in [
+            ("axes = []", "at least one axis"),
+            ("axes = [\"x\", \"x\"]", "named twice"),
+            ("axes = [\"w\"]", "unknown axis \"w\""),
+        ] {
+            let error = parse(text).unwrap_err().to_string();
+            assert!(error.contains(says), "{text}: {error}");
+        }
+        let axes = toml::from_str::<Holder>("axes = [\"y\"]").unwrap().axes;
+        assert_eq!(serde_json::to_string(&axes).unwrap(), "[\"y\"]");
     }
 }

@@ -110,25 +110,46 @@ impl Sim {
         }
     }
 
-    /// Attaches `child` to `parent` by a multibody joint free in the three
-    /// translations along the axes of `frame_in_parent` and locked in
-    /// rotation: child pose = parent pose · frame_in_parent · Trans(s), s the
-    /// returned coordinates (0 at construction).
+    /// Attaches `child` to `parent` by a multibody joint free in the
+    /// translations along the axes of `frame_in_parent` that `free` marks
+    /// and locked in the others and in rotation: child pose = parent pose ·
+    /// frame_in_parent · Trans(s), s the coordinates along the free axes (0
+    /// at construction), returned with their axis indices.
     pub fn translational(
         &mut self,
         parent: RigidBodyHandle,
         child: RigidBodyHandle,
         frame_in_parent: Iso,
-    ) -> [Dof; 3] {
-        let joint = GenericJointBuilder::new(JointAxesMask::ANG_AXES)
+        free: [bool; 3],
+    ) -> Vec<(usize, Dof)> {
+        let linear = [
+            JointAxesMask::LIN_X,
+            JointAxesMask::LIN_Y,
+            JointAxesMask::LIN_Z,
+        ];
+        let locked = linear
+            .iter()
+            .zip(free)
+            .filter(|(_, free)| !free)
+            .fold(JointAxesMask::ANG_AXES, |mask, (axis, _)| mask | *axis);
+        let joint = GenericJointBuilder::new(locked)
             .local_frame1(frame_in_parent)
             .contacts_enabled(false);
         self.insert_joint(parent, child, joint);
-        std::array::from_fn(|i| Dof {
-            body: child,
-            axis: i,
-            local: i,
-        })
+        (0..3)
+            .filter(|&axis| free[axis])
+            .enumerate()
+            .map(|(local, axis)| {
+                (
+                    axis,
+                    Dof {
+                        body: child,
+                        axis,
+                        local,
+                    },
+                )
+            })
+            .collect()
     }
 
     fn insert_joint(
