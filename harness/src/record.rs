@@ -1,4 +1,7 @@
-//! The recording: MCAP files of JSON messages with `jsonschema` schemas.
+//! The recording: MCAP files of JSON messages with `jsonschema` schemas for
+//! the signals and the scores, and of Foxglove's protobuf messages, with
+//! their `FileDescriptorSet`s, for the log and the 3D picture (which Rerun
+//! reads only in protobuf).
 //!
 //! A run is recorded on these channels, log time = simulation time:
 //!

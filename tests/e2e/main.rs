@@ -136,8 +136,20 @@ pub fn assert_exit(output: &Output, expected: i32) {
     );
 }
 
-/// The checker's report on `file` by the independent Python `mcap` reader.
+/// The checker's report on `file` by the independent Python `mcap` reader,
+/// which must find nothing wrong.
 pub fn python_check(file: &Path, truncated: bool) -> serde_json::Value {
+    let (report, status) = python_report(file, truncated);
+    assert!(
+        report["errors"].as_array().is_some_and(|e| e.is_empty()),
+        "{report:#}"
+    );
+    assert_eq!(status, Some(0), "{report:#}");
+    report
+}
+
+/// The independent checker's report on `file` and its exit status.
+pub fn python_report(file: &Path, truncated: bool) -> (serde_json::Value, Option<i32>) {
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
     let python = harness::pyenv::python(root).expect("the project's Python environment");
     let mut command = Command::new(python);
@@ -151,12 +163,7 @@ pub fn python_check(file: &Path, truncated: bool) -> serde_json::Value {
     let (out, err) = text(&output);
     let report: serde_json::Value = serde_json::from_str(&out)
         .unwrap_or_else(|e| panic!("check_mcap.py printed no JSON ({e}):\n{out}\n{err}"));
-    assert!(
-        report["errors"].as_array().is_some_and(|e| e.is_empty()),
-        "{report:#}"
-    );
-    assert_eq!(output.status.code(), Some(0), "{report:#}\n{err}");
-    report
+    (report, output.status.code())
 }
 
 /// The one JSON object a command printed on stdout.

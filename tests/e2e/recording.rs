@@ -1,6 +1,9 @@
 //! The recording, read back by independent readers.
 
-use crate::{BASE, Workdir, assert_exit, payloads, python_check};
+use foxglove::messages::{FrameTransforms, SceneUpdate};
+use foxglove::{Decode, Encode};
+
+use crate::{BASE, Workdir, assert_exit, payloads, python_check, python_report};
 
 #[test]
 fn every_message_decodes_and_validates_against_its_schema_in_python() {
@@ -138,22 +141,72 @@ fn an_arm_is_recorded_in_3d_with_foxglove_schemas() {
     // 0.5 s of /tf at 100 Hz: t = 0, 0.01, …, 0.5.
     assert_eq!(report["topics"]["/tf"], 51, "{report:#}");
     let all = payloads(&w.path().join("arm.mcap"));
-    let scene: serde_json::Value = serde_json::from_slice(&all["/scene"][0].1).unwrap();
-    let entities = scene["entities"].as_array().unwrap();
+    let scene = SceneUpdate::decode(&all["/scene"][0].1[..]).unwrap();
     assert!(
-        entities.len() >= 6,
-        "one entity per link at least: {scene:#}"
+        scene.entities.len() >= 6,
+        "one entity per link at least: {scene:#?}"
     );
-    let tf: serde_json::Value = serde_json::from_slice(&all["/tf"][10].1).unwrap();
-    let transforms = tf["transforms"].as_array().unwrap();
-    assert_eq!(transforms.len(), entities.len());
-    for t in transforms {
-        let q = &t["rotation"];
-        let norm: f64 = ["x", "y", "z", "w"]
+    assert!(
+        scene
+            .entities
             .iter()
-            .map(|k| q[k].as_f64().unwrap().powi(2))
-            .sum();
-        assert!((norm - 1.0).abs() < 1e-9, "a unit quaternion: {t}");
-        assert_eq!(t["parent_frame_id"], "world");
+            .all(|e| e.frame_locked && e.frame_id == e.id)
+    );
+    let tf = FrameTransforms::decode(&all["/tf"][10].1[..]).unwrap();
+    assert_eq!(tf.transforms.len(), scene.entities.len());
+    for (t, entity) in tf.transforms.iter().zip(&scene.entities) {
+        let q = t.rotation.unwrap();
+        let norm = q.x * q.x + q.y * q.y + q.z * q.z + q.w * q.w;
+        assert!((norm - 1.0).abs() < 1e-9, "a unit quaternion: {t:?}");
+        assert_eq!(t.parent_frame_id, "world");
+        assert_eq!(t.child_frame_id, entity.frame_id);
+        // /tf number 10 is at t = 0.1 s.
+        let stamp = t.timestamp.unwrap();
+        assert_eq!((stamp.sec(), stamp.nsec()), (0, 100_000_000));
     }
+}
+
+#[test]
+fn the_independent_checker_rejects_a_protobuf_message_its_schema_does_not_describe() {
+    // A /tf channel with Foxglove's FrameTransforms schema, carrying a good
+    // message, bytes that are no protobuf, and a message with a field the
+    // schema lacks (tag 15, varint): the checker must parse the first and
+    // report the other two.
+    let w = Workdir::new();
+    let path = w.path().join("bad.mcap");
+    let mut mcap = mcap::Writer::new(std::io::BufWriter::new(
+        std::fs::File::create(&path).unwrap(),
+    ))
+    .unwrap();
+    let schema = FrameTransforms::get_schema().unwrap();
+    let schema_id = mcap
+        .add_schema(&schema.name, &schema.encoding, &schema.data)
+        .unwrap();
+    let channel = mcap
+        .add_channel(schema_id, "/tf", "protobuf", &Default::default())
+        .unwrap();
+    let mut good = Vec::new();
+    FrameTransforms::default().encode(&mut good).unwrap();
+    let mut extra = good.clone();
+    extra.extend_from_slice(&[15 << 3, 1]);
+    for (sequence, data) in [good, vec![0xff, 0xff, 0xff], extra].iter().enumerate() {
+        let header = mcap::records::MessageHeader {
+            channel_id: channel,
+            sequence: sequence as u32,
+            log_time: sequence as u64,
+            publish_time: sequence as u64,
+        };
+        mcap.write_to_known_channel(&header, data).unwrap();
+    }
+    mcap.finish().unwrap();
+    drop(mcap);
+    let (report, status) = python_report(&path, false);
+    assert_eq!(status, Some(1), "{report:#}");
+    assert_eq!(report["error_count"], 2, "{report:#}");
+    let errors = report["errors"].to_string();
+    assert!(
+        errors.contains("not a valid foxglove.FrameTransforms"),
+        "{errors}"
+    );
+    assert!(errors.contains("does not define"), "{errors}");
 }

@@ -4,9 +4,13 @@
 Usage:
     python check_mcap.py FILE [--truncated]
 
-Reads FILE with the Python `mcap` library (not the Rust crate that wrote it),
-decodes every message as UTF-8 JSON and validates it against its channel's
-`jsonschema` schema with the Python `jsonschema` library.
+Reads FILE with the Python `mcap` library (not the Rust crate that wrote it)
+and checks every message against its channel's schema: a `json` message is
+decoded as UTF-8 JSON and validated against its `jsonschema` schema with the
+Python `jsonschema` library; a `protobuf` message (Foxglove's well-known
+messages) is parsed with Google's `protobuf` library as the message its
+schema's `FileDescriptorSet` describes, and must carry no field that the
+schema does not.
 
 Without --truncated the file must be complete: it is read with the seeking
 reader through its summary section, which must hold statistics, chunk indexes
@@ -32,7 +36,8 @@ Exit status: 0 when there are no errors, 1 otherwise (including a file that
 cannot be read), 2 for bad command-line arguments.
 
 Needs the packages of harness/python/requirements.txt (mcap, jsonschema,
-zstandard); the harness runs it with the project's `.venv` interpreter.
+protobuf, zstandard); the harness runs it with the project's `.venv`
+interpreter.
 """
 
 from __future__ import annotations
@@ -42,7 +47,7 @@ import io
 import json
 import os
 import sys
-from typing import Any, Dict, List, Optional
+from typing import Any, Callable, Dict, List, Optional
 
 MAX_ERRORS = 20
 MAX_METADATA_VALUE = 200
@@ -120,83 +125,157 @@ def _path(error: Any) -> str:
 
 
 class MessageChecker:
-    """Checks channels and schemas once each, then every message against them."""
+    """Checks channels and schemas once each, then every message against them.
+
+    A channel's check is a function of a message's bytes that returns the
+    error it finds, or None; the channel maps to None when it is unusable
+    (its error already reported)."""
 
     def __init__(self, report: Report) -> None:
         self.report = report
-        # schema id -> compiled validator, or None when the schema is unusable
-        self._validators: Dict[int, Any] = {}
-        # channel id -> validator or None (when the channel itself is bad)
-        self._channels: Dict[int, Any] = {}
+        # schema id -> message check, or None when the schema is unusable
+        self._schemas: Dict[int, Optional[Callable[[bytes], Optional[str]]]] = {}
+        # channel id -> message check, or None (when the channel itself is bad)
+        self._channels: Dict[int, Optional[Callable[[bytes], Optional[str]]]] = {}
 
-    def _validator_for_schema(self, schema: Any) -> Any:
-        if schema.id in self._validators:
-            return self._validators[schema.id]
-        validator = None
-        where = f"schema {schema.id} ({schema.name!r})"
-        if schema.encoding != "jsonschema":
-            self.report.error(
-                f"{where}: encoding is {schema.encoding!r}, expected 'jsonschema'"
-            )
-        else:
+    def _json_check(self, schema: Any, where: str) -> Optional[Callable[[bytes], Optional[str]]]:
+        try:
+            document = _parse_json(schema.data)
+        except ValueError as e:  # UnicodeDecodeError and JSONDecodeError too
+            self.report.error(f"{where}: not valid UTF-8 JSON: {e}")
+            return None
+        try:
+            cls = jsonschema.validators.validator_for(document)
+            cls.check_schema(document)
+            validator = cls(document)
+        except jsonschema.exceptions.SchemaError as e:
+            self.report.error(f"{where}: not a valid JSON Schema: {e.message} at {_path(e)}")
+            return None
+        except Exception as e:  # noqa: BLE001 - report anything odd
+            self.report.error(f"{where}: cannot be compiled: {e!r}")
+            return None
+
+        def check(data: bytes) -> Optional[str]:
             try:
-                document = _parse_json(schema.data)
-            except ValueError as e:  # UnicodeDecodeError and JSONDecodeError too
-                self.report.error(f"{where}: not valid UTF-8 JSON: {e}")
-            else:
-                try:
-                    cls = jsonschema.validators.validator_for(document)
-                    cls.check_schema(document)
-                    validator = cls(document)
-                except jsonschema.exceptions.SchemaError as e:
-                    self.report.error(
-                        f"{where}: not a valid JSON Schema: {e.message} at {_path(e)}"
-                    )
-                except Exception as e:  # noqa: BLE001 - report anything odd
-                    self.report.error(f"{where}: cannot be compiled: {e!r}")
-        self._validators[schema.id] = validator
-        return validator
+                instance = _parse_json(data)
+            except ValueError as e:
+                return f"not valid UTF-8 JSON: {e}"
+            error = jsonschema.exceptions.best_match(validator.iter_errors(instance))
+            if error is not None:
+                return f"does not match its schema: {error.message} at {_path(error)}"
+            return None
 
-    def channel(self, schema: Optional[Any], channel: Any) -> Any:
-        """Checks a channel (once) and returns its validator, or None if unusable."""
+        return check
+
+    def _protobuf_check(self, schema: Any, where: str) -> Optional[Callable[[bytes], Optional[str]]]:
+        try:
+            files = descriptor_pb2.FileDescriptorSet.FromString(schema.data)
+            pool = descriptor_pool.DescriptorPool()
+            pending = list(files.file)
+            while pending:  # each file after the files it imports
+                ready = [f for f in pending if all(_has_file(pool, d) for d in f.dependency)]
+                if not ready:
+                    names = ", ".join(f.name for f in pending)
+                    raise ValueError(f"the imports of {names} are not in the set")
+                for f in ready:
+                    pool.Add(f)
+                    pending.remove(f)
+            message_class = message_factory.GetMessageClass(
+                pool.FindMessageTypeByName(schema.name)
+            )
+        except Exception as e:  # noqa: BLE001 - DecodeError, KeyError, TypeError, ...
+            self.report.error(
+                f"{where}: not a FileDescriptorSet that defines {schema.name!r}: "
+                f"{type(e).__name__}: {e}"
+            )
+            return None
+
+        def check(data: bytes) -> Optional[str]:
+            try:
+                message = message_class.FromString(data)
+            except Exception as e:  # noqa: BLE001 - DecodeError
+                return f"not a valid {schema.name} protobuf message: {e}"
+            unknown = _unknown_fields(message)
+            if unknown:
+                return f"has fields its schema {schema.name!r} does not define: {unknown}"
+            return None
+
+        return check
+
+    def _schema_check(self, schema: Any, expected: str) -> Optional[Callable[[bytes], Optional[str]]]:
+        if schema.id not in self._schemas:
+            where = f"schema {schema.id} ({schema.name!r})"
+            check = None
+            if schema.encoding != expected:
+                self.report.error(
+                    f"{where}: encoding is {schema.encoding!r}, expected {expected!r}"
+                )
+            elif expected == "jsonschema":
+                check = self._json_check(schema, where)
+            else:
+                check = self._protobuf_check(schema, where)
+            self._schemas[schema.id] = check
+        return self._schemas[schema.id]
+
+    def channel(self, schema: Optional[Any], channel: Any) -> Optional[Callable[[bytes], Optional[str]]]:
+        """Checks a channel (once) and returns its message check, or None if unusable."""
         if channel.id in self._channels:
             return self._channels[channel.id]
-        validator = None
+        check = None
         where = f"channel {channel.id} ({channel.topic!r})"
-        ok = True
-        if channel.message_encoding != "json":
+        schema_encoding = SCHEMA_ENCODINGS.get(channel.message_encoding)
+        if schema_encoding is None:
             self.report.error(
                 f"{where}: message encoding is {channel.message_encoding!r}, "
-                "expected 'json'"
+                f"expected one of {sorted(SCHEMA_ENCODINGS)}"
             )
-            ok = False
-        if schema is None:
+        elif schema is None:
             self.report.error(f"{where}: has no schema (schema id 0)")
-            ok = False
         else:
-            validator = self._validator_for_schema(schema)
-        self._channels[channel.id] = validator if ok else None
-        return self._channels[channel.id]
+            check = self._schema_check(schema, schema_encoding)
+        self._channels[channel.id] = check
+        return check
 
     def check(self, schema: Optional[Any], channel: Any, message: Any) -> None:
         report = self.report
         report.messages += 1
         report.topics[channel.topic] = report.topics.get(channel.topic, 0) + 1
-        validator = self.channel(schema, channel)
-        where = (
-            f"{channel.topic!r} message (sequence {message.sequence}, "
-            f"log_time {message.log_time})"
-        )
-        try:
-            instance = _parse_json(message.data)
-        except ValueError as e:
-            report.error(f"{where}: not valid UTF-8 JSON: {e}")
+        check = self.channel(schema, channel)
+        if check is None:
             return
-        if validator is None:
-            return
-        error = jsonschema.exceptions.best_match(validator.iter_errors(instance))
+        error = check(message.data)
         if error is not None:
-            report.error(f"{where}: does not match its schema: {error.message} at {_path(error)}")
+            report.error(
+                f"{channel.topic!r} message (sequence {message.sequence}, "
+                f"log_time {message.log_time}): {error}"
+            )
+
+
+# The schema encoding each message encoding that settle writes needs.
+SCHEMA_ENCODINGS = {"json": "jsonschema", "protobuf": "protobuf"}
+
+
+def _has_file(pool: Any, name: str) -> bool:
+    try:
+        pool.FindFileByName(name)
+    except KeyError:
+        return False
+    return True
+
+
+def _unknown_fields(message: Any) -> List[str]:
+    """Where in `message` (and the messages inside it) there are fields its
+    descriptor does not define."""
+    found = []
+    if len(unknown_fields.UnknownFieldSet(message)):
+        found.append(message.DESCRIPTOR.full_name)
+    for field, value in message.ListFields():
+        if field.type != field.TYPE_MESSAGE:
+            continue
+        values = value if field.is_repeated else [value]
+        for inner in values:
+            found.extend(_unknown_fields(inner))
+    return found
 
 
 # ---------------------------------------------------------------------------
@@ -505,6 +584,12 @@ try:
     import jsonschema.exceptions
     import jsonschema.validators
     import zstandard  # noqa: F401 - the mcap reader needs it for zstd chunks
+    from google.protobuf import (
+        descriptor_pb2,
+        descriptor_pool,
+        message_factory,
+        unknown_fields,
+    )
     from mcap.exceptions import EndOfFile
     from mcap.reader import make_reader
     from mcap.records import (

@@ -1,111 +1,67 @@
-//! The 3D picture of a plant as Foxglove's well-known messages:
-//! `foxglove.SceneUpdate` (what each body looks like, once) and
-//! `foxglove.FrameTransforms` (where each body's frame is, over time).
+//! The 3D picture of a plant and the run's log as Foxglove's well-known
+//! messages, protobuf-encoded: `foxglove.SceneUpdate` (what each body looks
+//! like, once), `foxglove.FrameTransforms` (where each body's frame is,
+//! over time) and `foxglove.Log` (the events).
 //!
 //! Each body is a frame `world → <body>`; its entity is locked to that
-//! frame, so only the transforms change as the arm moves and bends. The
-//! JSON schemas are those of `@foxglove/schemas` 2.1.0 (MIT), shipped in
-//! `foxglove/`.
+//! frame, so only the transforms change as the arm moves and bends.
+//! Protobuf rather than JSON because Rerun reads these messages only in
+//! protobuf (FACTS.md); Foxglove and Lichtblick read either. The types and
+//! their schemas (`FileDescriptorSet`s) are those of the `foxglove` crate.
 
+use foxglove::messages::{
+    Color, CubePrimitive, CylinderPrimitive, Duration, FrameTransform, FrameTransforms, Log,
+    Pose as FoxglovePose, Quaternion, SceneEntity, SceneUpdate, SpherePrimitive, Timestamp,
+    Vector3,
+};
 use models::plant::{Body, Pose, Shape};
-use serde::Serialize;
-use serde_json::{Value, json};
 
-use crate::cosim::NS_PER_S;
+use crate::cosim::{Level, NS_PER_S};
 
 /// The world frame every body's pose is given in.
 pub const WORLD_FRAME: &str = "world";
 
-/// `foxglove.FrameTransforms` schema.
-pub const FRAME_TRANSFORMS_SCHEMA: &str = include_str!("foxglove/FrameTransforms.json");
-/// `foxglove.SceneUpdate` schema.
-pub const SCENE_UPDATE_SCHEMA: &str = include_str!("foxglove/SceneUpdate.json");
-/// `foxglove.Log` schema.
-pub const LOG_SCHEMA: &str = include_str!("foxglove/Log.json");
-
-fn time(t_ns: u64) -> Value {
-    json!({"sec": t_ns / NS_PER_S, "nsec": t_ns % NS_PER_S})
+/// Simulation time `t_ns` as a `foxglove.Time` (seconds from the run's
+/// start, as the log times are).
+fn timestamp(t_ns: u64) -> Timestamp {
+    let sec = u32::try_from(t_ns / NS_PER_S).expect("a run shorter than 136 years");
+    Timestamp::new(sec, (t_ns % NS_PER_S) as u32)
 }
 
-fn vector(v: &[f64; 3]) -> Value {
-    json!({"x": v[0], "y": v[1], "z": v[2]})
-}
-
-/// A pose at `center` with the frame's own orientation.
-fn offset(center: &[f64; 3]) -> Value {
-    json!({"position": vector(center), "orientation": {"x": 0.0, "y": 0.0, "z": 0.0, "w": 1.0}})
-}
-
-/// A `foxglove.Time`. The fields of these messages are declared in
-/// alphabetical order, the order `serde_json`'s maps give the rest of the
-/// recording.
-#[derive(Serialize)]
-struct Time {
-    nsec: u64,
-    sec: u64,
-}
-
-impl Time {
-    fn at(t_ns: u64) -> Self {
-        Time {
-            nsec: t_ns % NS_PER_S,
-            sec: t_ns / NS_PER_S,
-        }
+fn vector(v: &[f64; 3]) -> Vector3 {
+    Vector3 {
+        x: v[0],
+        y: v[1],
+        z: v[2],
     }
 }
 
-/// A `foxglove.Vector3`.
-#[derive(Serialize)]
-struct Vector3 {
-    x: f64,
-    y: f64,
-    z: f64,
-}
-
-/// A `foxglove.Quaternion`.
-#[derive(Serialize)]
-struct Quaternion {
-    w: f64,
-    x: f64,
-    y: f64,
-    z: f64,
-}
-
-/// A `foxglove.FrameTransform`.
-#[derive(Serialize)]
-struct FrameTransform<'a> {
-    child_frame_id: &'a str,
-    parent_frame_id: &'a str,
-    rotation: Quaternion,
-    timestamp: Time,
-    translation: Vector3,
-}
-
-/// A `foxglove.FrameTransforms`, serialized straight from its fields
-/// (it is written every [`super::TF_INTERVAL_NS`]).
-#[derive(Serialize)]
-pub struct FrameTransforms<'a> {
-    transforms: Vec<FrameTransform<'a>>,
+/// A pose at `center` with the frame's own orientation.
+fn offset(center: &[f64; 3]) -> FoxglovePose {
+    FoxglovePose {
+        position: Some(vector(center)),
+        orientation: Some(Quaternion {
+            x: 0.0,
+            y: 0.0,
+            z: 0.0,
+            w: 1.0,
+        }),
+    }
 }
 
 /// The poses of `bodies` at `t_ns`, as one `foxglove.FrameTransforms`.
-pub fn frame_transforms<'a>(t_ns: u64, bodies: &'a [Body], poses: &[Pose]) -> FrameTransforms<'a> {
+pub fn frame_transforms(t_ns: u64, bodies: &[Body], poses: &[Pose]) -> FrameTransforms {
     let transforms = bodies
         .iter()
         .zip(poses)
         .map(|(body, pose)| {
             let [x, y, z, w] = pose.rotation_xyzw;
-            let [tx, ty, tz] = pose.translation_m;
             FrameTransform {
-                child_frame_id: &body.name,
-                parent_frame_id: WORLD_FRAME,
-                rotation: Quaternion { w, x, y, z },
-                timestamp: Time::at(t_ns),
-                translation: Vector3 {
-                    x: tx,
-                    y: ty,
-                    z: tz,
-                },
+                timestamp: Some(timestamp(t_ns)),
+                parent_frame_id: WORLD_FRAME.into(),
+                child_frame_id: body.name.clone(),
+                translation: Some(vector(&pose.translation_m)),
+                rotation: Some(Quaternion { x, y, z, w }),
             }
         })
         .collect();
@@ -114,27 +70,38 @@ pub fn frame_transforms<'a>(t_ns: u64, bodies: &'a [Body], poses: &[Pose]) -> Fr
 
 /// One entity per body, locked to the body's frame, as one
 /// `foxglove.SceneUpdate` at `t_ns` (lifetime 0: until replaced).
-pub fn scene_update(t_ns: u64, bodies: &[Body]) -> Value {
-    let entities: Vec<Value> = bodies.iter().map(|body| entity(t_ns, body)).collect();
-    json!({ "deletions": [], "entities": entities })
+pub fn scene_update(t_ns: u64, bodies: &[Body]) -> SceneUpdate {
+    SceneUpdate {
+        deletions: Vec::new(),
+        entities: bodies.iter().map(|body| entity(t_ns, body)).collect(),
+    }
 }
 
-fn entity(t_ns: u64, body: &Body) -> Value {
+fn entity(t_ns: u64, body: &Body) -> SceneEntity {
     let [r, g, b, a] = body.color_rgba;
-    let color = json!({"r": r, "g": g, "b": b, "a": a});
-    let (mut cubes, mut spheres, mut cylinders) = (Vec::new(), Vec::new(), Vec::new());
+    let color = Some(Color { r, g, b, a });
+    let mut entity = SceneEntity {
+        timestamp: Some(timestamp(t_ns)),
+        frame_id: body.name.clone(),
+        id: body.name.clone(),
+        lifetime: Some(Duration::new(0, 0)),
+        frame_locked: true,
+        ..SceneEntity::default()
+    };
     for shape in &body.shapes {
         match *shape {
-            Shape::Cuboid { size_m, center_m } => {
-                cubes.push(
-                    json!({"pose": offset(&center_m), "size": vector(&size_m), "color": color}),
-                );
-            }
+            Shape::Cuboid { size_m, center_m } => entity.cubes.push(CubePrimitive {
+                pose: Some(offset(&center_m)),
+                size: Some(vector(&size_m)),
+                color,
+            }),
             Shape::Sphere { radius_m, center_m } => {
                 let d = 2.0 * radius_m;
-                spheres.push(
-                    json!({"pose": offset(&center_m), "size": vector(&[d, d, d]), "color": color}),
-                );
+                entity.spheres.push(SpherePrimitive {
+                    pose: Some(offset(&center_m)),
+                    size: Some(vector(&[d, d, d])),
+                    color,
+                });
             }
             Shape::Cylinder {
                 radius_m,
@@ -142,30 +109,28 @@ fn entity(t_ns: u64, body: &Body) -> Value {
                 center_m,
             } => {
                 let d = 2.0 * radius_m;
-                cylinders.push(json!({
-                    "pose": offset(&center_m),
-                    "size": vector(&[d, d, length_m]),
-                    "bottom_scale": 1.0,
-                    "top_scale": 1.0,
-                    "color": color,
-                }));
+                entity.cylinders.push(CylinderPrimitive {
+                    pose: Some(offset(&center_m)),
+                    size: Some(vector(&[d, d, length_m])),
+                    bottom_scale: 1.0,
+                    top_scale: 1.0,
+                    color,
+                });
             }
         }
     }
-    json!({
-        "timestamp": time(t_ns),
-        "frame_id": body.name,
-        "id": body.name,
-        "lifetime": {"sec": 0, "nsec": 0},
-        "frame_locked": true,
-        "metadata": [],
-        "arrows": [],
-        "cubes": cubes,
-        "spheres": spheres,
-        "cylinders": cylinders,
-        "lines": [],
-        "triangles": [],
-        "texts": [],
-        "models": [],
-    })
+    entity
+}
+
+/// `message` at `t_ns` as a `foxglove.Log` from settle (its levels are
+/// Foxglove's: info 2, warning 3, error 4).
+pub fn log(t_ns: u64, level: Level, message: &str) -> Log {
+    Log {
+        timestamp: Some(timestamp(t_ns)),
+        level: level as i32,
+        message: message.into(),
+        name: "settle".into(),
+        file: String::new(),
+        line: 0,
+    }
 }

@@ -6,15 +6,16 @@ use std::fs::File;
 use std::io::{BufWriter, Seek, Write};
 use std::path::{Path, PathBuf};
 
+use foxglove::Encode;
+use foxglove::messages::{FrameTransforms, Log, SceneUpdate};
 use mcap::records::{MessageHeader, Metadata};
 use mcap::{Attachment, Compression, WriteOptions};
 use models::plant::Body;
 use models::port::{Layout, Signals};
 use serde_json::Value;
 
-use super::scene::{self, FRAME_TRANSFORMS_SCHEMA, LOG_SCHEMA, SCENE_UPDATE_SCHEMA};
-use super::{Every, FLUSH_INTERVAL_NS, TF_INTERVAL_NS, schema, topics};
-use crate::cosim::{Frame, Level, NS_PER_S, Observer, Outcome};
+use super::{Every, FLUSH_INTERVAL_NS, TF_INTERVAL_NS, scene, schema, topics};
+use crate::cosim::{Frame, Level, Observer, Outcome};
 
 /// Why a recording could not be written.
 #[derive(Debug, thiserror::Error)]
@@ -122,20 +123,16 @@ impl<W: Write + Seek> Recorder<W> {
             frame_channels[k] =
                 add_json_channel(&mut mcap, topic, &schema::frame(titles[k], &layouts[k]))?;
         }
-        let events = add_json_channel(&mut mcap, topics::EVENTS, &parse_schema(LOG_SCHEMA))?;
+        let events = add_protobuf_channel::<Log, _>(&mut mcap, topics::EVENTS)?;
         let metrics = add_json_channel(&mut mcap, topics::METRICS, &schema::metrics())?;
         let tf = if bodies.is_empty() {
             None
         } else {
-            let tf = add_json_channel(
-                &mut mcap,
-                topics::TF,
-                &parse_schema(FRAME_TRANSFORMS_SCHEMA),
-            )?;
+            let tf = add_protobuf_channel::<FrameTransforms, _>(&mut mcap, topics::TF)?;
             Some((tf, bodies.to_vec()))
         };
         let scene = (!bodies.is_empty())
-            .then(|| add_json_channel(&mut mcap, topics::SCENE, &parse_schema(SCENE_UPDATE_SCHEMA)))
+            .then(|| add_protobuf_channel::<SceneUpdate, _>(&mut mcap, topics::SCENE))
             .transpose()?;
         mcap.write_metadata(&Metadata {
             name: "scenario".into(),
@@ -161,7 +158,7 @@ impl<W: Write + Seek> Recorder<W> {
             buffer: Vec::with_capacity(256),
         };
         if let Some(scene) = scene {
-            recorder.write_json(scene, 0, &scene::scene_update(0, bodies))?;
+            recorder.write_protobuf(scene, 0, &scene::scene_update(0, bodies))?;
         }
         Ok(recorder)
     }
@@ -214,6 +211,20 @@ impl<W: Write + Seek> Recorder<W> {
         self.write(channel, t_ns)
     }
 
+    /// Writes `message` in protobuf on `channel` at `t_ns`.
+    fn write_protobuf<M: Encode>(
+        &mut self,
+        channel: u16,
+        t_ns: u64,
+        message: &M,
+    ) -> Result<(), RecordError> {
+        self.buffer.clear();
+        message
+            .encode(&mut self.buffer)
+            .expect("a growing buffer takes any message");
+        self.write(channel, t_ns)
+    }
+
     /// Writes `message` on `/events` at `t_ns`, as a `foxglove.Log`.
     pub(super) fn write_event(
         &mut self,
@@ -221,15 +232,7 @@ impl<W: Write + Seek> Recorder<W> {
         level: Level,
         message: &str,
     ) -> Result<(), RecordError> {
-        let log = serde_json::json!({
-            "timestamp": {"sec": t_ns / NS_PER_S, "nsec": t_ns % NS_PER_S},
-            "level": level as u8,
-            "message": message,
-            "name": "settle",
-            "file": "",
-            "line": 0,
-        });
-        self.write_json(self.events, t_ns, &log)
+        self.write_protobuf(self.events, t_ns, &scene::log(t_ns, level, message))
     }
 
     /// The layouts of the six per-tick groups it was made with.
@@ -257,9 +260,8 @@ impl<W: Write + Seek> Recorder<W> {
             && self.tf_schedule.due(frame.t_ns)
         {
             let transforms = scene::frame_transforms(frame.t_ns, bodies, frame.poses);
-            self.buffer.clear();
-            serde_json::to_writer(&mut self.buffer, &transforms).expect("writing JSON to memory");
-            self.write(*channel, frame.t_ns)?;
+            let channel = *channel;
+            self.write_protobuf(channel, frame.t_ns, &transforms)?;
             self.tf_schedule.advance();
         }
         if self.flush.due(frame.t_ns) {
@@ -286,11 +288,6 @@ impl<W: Write + Seek> Observer for Recorder<W> {
 }
 
 
-/// A schema shipped as JSON text.
-fn parse_schema(text: &str) -> Value {
-    serde_json::from_str(text).expect("the shipped schemas are JSON")
-}
-
 /// Adds a JSON channel on `topic` with its jsonschema.
 fn add_json_channel<W: Write + Seek>(
     mcap: &mut mcap::Writer<W>,
@@ -300,6 +297,17 @@ fn add_json_channel<W: Write + Seek>(
     let title = schema["title"].as_str().unwrap_or(topic);
     let schema_id = mcap.add_schema(title, "jsonschema", schema.to_string().as_bytes())?;
     Ok(mcap.add_channel(schema_id, topic, "json", &BTreeMap::new())?)
+}
+
+/// Adds a protobuf channel on `topic` for the Foxglove message `M`, with
+/// its schema (a `FileDescriptorSet`).
+fn add_protobuf_channel<M: Encode, W: Write + Seek>(
+    mcap: &mut mcap::Writer<W>,
+    topic: &str,
+) -> Result<u16, RecordError> {
+    let schema = M::get_schema().expect("Foxglove's messages have schemas");
+    let schema_id = mcap.add_schema(&schema.name, &schema.encoding, &schema.data)?;
+    Ok(mcap.add_channel(schema_id, topic, &M::get_message_encoding(), &BTreeMap::new())?)
 }
 
 /// Whether `a` and `b` encode alike: the same layout and bit for bit the
