@@ -269,3 +269,67 @@ fn the_payload_arm_is_at_rest_until_its_move_starts() {
         "the payload shook by {worst} m/s² before the move"
     );
 }
+
+#[test]
+fn identify_finds_two_modes_in_an_isotropic_payload_and_one_on_a_leaf_spring() {
+    // The same UR16e move with the payload free along all three axes: its x
+    // and z motions couple through the arm into two close modes, which
+    // `--modes 2` separates; on the bundled leaf spring there is one.
+    let bundled = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("scenarios/rapier_ur16e_payload_unshaped.toml");
+    let leaf = std::fs::read_to_string(&bundled).unwrap();
+    assert!(leaf.contains("flexible_axes = [\"y\"]"));
+    let isotropic = leaf.replace(
+        "flexible_axes = [\"y\"]",
+        "flexible_axes = [\"x\", \"y\", \"z\"]",
+    );
+    let w = Workdir::new();
+    let mut found = Vec::new();
+    for (name, text) in [("leaf", leaf), ("isotropic", isotropic)] {
+        w.write(&format!("{name}.toml"), &text);
+        let out = w.scenario(&[
+            "run",
+            &format!("{name}.toml"),
+            "--out",
+            &format!("{name}.mcap"),
+        ]);
+        assert_exit(&out, 0);
+        let out = w.scenario(&[
+            "identify",
+            &format!("{name}.mcap"),
+            "--signal",
+            "/plant/state.payload_acceleration[0]",
+            "--modes",
+            "2",
+            "--json",
+        ]);
+        assert_exit(&out, 0);
+        found.push(json(&out));
+    }
+    let modes = |v: &serde_json::Value| -> Vec<(f64, f64)> {
+        v["modes"]["found"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|m| {
+                (
+                    m["freq_hz"].as_f64().unwrap(),
+                    m["amplitude"].as_f64().unwrap(),
+                )
+            })
+            .collect()
+    };
+    let (leaf, isotropic) = (modes(&found[0]), modes(&found[1]));
+    let payload_band = |m: &&(f64, f64)| (2.3..2.8).contains(&m.0);
+    // The leaf spring: one payload mode, the largest, the one-mode fit's
+    // (what else the fit finds is outside the band: a heavily damped
+    // component near 5 Hz).
+    let fit = found[0]["freq_hz"].as_f64().unwrap();
+    assert!((leaf[0].0 / fit - 1.0).abs() < 0.005, "{leaf:?} vs {fit}");
+    assert_eq!(leaf.iter().filter(payload_band).count(), 1, "{leaf:?}");
+    // Isotropic: two payload modes of comparable size, a few percent apart.
+    let two: Vec<&(f64, f64)> = isotropic.iter().filter(payload_band).collect();
+    assert_eq!(two.len(), 2, "{isotropic:?}");
+    assert!((two[0].0 / two[1].0 - 1.0).abs() > 0.02, "{isotropic:?}");
+    assert!(two[1].1 > 0.2 * two[0].1, "{isotropic:?}");
+}

@@ -1,9 +1,10 @@
-//! `scenario identify RUN.mcap --signal TOPIC.PORT[INDEX]`: a mode's ω₀
-//! and ζ from a recorded free vibration.
+//! `scenario identify RUN.mcap --signal TOPIC.PORT[INDEX] [--modes K]`: a
+//! mode's ω₀ and ζ from a recorded free vibration, and with `--modes` the
+//! K largest of several.
 
 use std::path::PathBuf;
 
-use models::shaping::identify::free_vibration;
+use models::shaping::identify::{free_vibration, free_vibration_modes};
 
 use super::Exit;
 use crate::record::{Recording, SignalPath};
@@ -22,8 +23,14 @@ pub struct Args {
     /// Use the samples up to this time (s).
     #[arg(long)]
     to: Option<f64>,
+    /// Also separate the K largest modes of the signal (matrix pencil and a
+    /// least-squares fit of their sum), for modes too close for one mode's
+    /// fit, which blurs them into one.
+    #[arg(long, value_name = "K", value_parser = clap::value_parser!(u16).range(1..=8))]
+    modes: Option<u16>,
     /// Print one JSON object: `{"freq_hz", "damping", "log_decrement": {"freq_hz", "damping"},
-    /// "offset", "residual_rms", "samples", "from_s", "to_s"}`.
+    /// "offset", "residual_rms", "samples", "from_s", "to_s"}`, with `--modes` also
+    /// `"modes": {"found": [{"freq_hz", "damping", "amplitude"}, …], "offset", "residual_rms"}`.
     #[arg(long)]
     json: bool,
 }
@@ -49,6 +56,16 @@ pub fn run(args: Args) -> Exit {
                 hz(&out["log_decrement"]),
                 zeta(&out["log_decrement"])
             );
+            let found = out["modes"]["found"].as_array().into_iter().flatten();
+            for (k, mode) in found.enumerate() {
+                println!(
+                    "mode {}:            f = {:.5} Hz, ζ = {:.5}, amplitude {:.4e}",
+                    k + 1,
+                    hz(mode),
+                    zeta(mode),
+                    mode["amplitude"].as_f64().unwrap_or(f64::NAN)
+                );
+            }
         }
         Err(e) => {
             eprintln!("error: {e}");
@@ -76,7 +93,20 @@ fn identify(args: &Args) -> Result<serde_json::Value, String> {
         .unzip();
     let found = free_vibration(&t, &y).map_err(|e| format!("{}: {e}", args.signal))?;
     let hz = |w: f64| w / (2.0 * std::f64::consts::PI);
-    Ok(serde_json::json!({
+    let modes = args
+        .modes
+        .map(|count| free_vibration_modes(&t, &y, usize::from(count)))
+        .transpose()
+        .map_err(|e| format!("{}: {e}", args.signal))?
+        .map(|m| {
+            let found: Vec<serde_json::Value> = m
+                .modes
+                .iter()
+                .map(|f| serde_json::json!({"freq_hz": hz(f.mode.omega_rad_s), "damping": f.mode.damping, "amplitude": f.amplitude}))
+                .collect();
+            serde_json::json!({"found": found, "offset": m.offset, "residual_rms": m.residual_rms})
+        });
+    let mut out = serde_json::json!({
         "signal": args.signal,
         "freq_hz": hz(found.fit.omega_rad_s),
         "damping": found.fit.damping,
@@ -86,5 +116,9 @@ fn identify(args: &Args) -> Result<serde_json::Value, String> {
         "samples": t.len(),
         "from_s": t.first(),
         "to_s": t.last(),
-    }))
+    });
+    if let Some(modes) = modes {
+        out["modes"] = modes;
+    }
+    Ok(out)
 }
