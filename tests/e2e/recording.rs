@@ -164,6 +164,14 @@ fn an_arm_is_recorded_in_3d_with_foxglove_schemas() {
         let stamp = t.timestamp.unwrap();
         assert_eq!((stamp.sec(), stamp.nsec()), (0, 100_000_000));
     }
+    // The signal readers say what /tf is instead of failing to parse it.
+    let out = w.scenario(&["identify", "arm.mcap", "--signal", "/tf.transforms[0]"]);
+    assert_exit(&out, 2);
+    let (_, err) = crate::text(&out);
+    assert!(
+        err.contains("/tf holds protobuf messages (foxglove.FrameTransforms)"),
+        "{err}"
+    );
 }
 
 #[test]

@@ -98,6 +98,13 @@ impl Recording {
                 source,
             })?;
             if message.channel.topic == topic {
+                if message.channel.message_encoding != "json" {
+                    let schema = message.channel.schema.as_ref().map_or("", |s| s.name.as_str());
+                    return Err(self.content(format!(
+                        "{topic} holds {} messages ({schema}), not a JSON signal topic",
+                        message.channel.message_encoding
+                    )));
+                }
                 let value = serde_json::from_slice(&message.data)
                     .map_err(|e| self.content(format!("a message on {topic} is not JSON: {e}")))?;
                 out.push((message.log_time, value));
