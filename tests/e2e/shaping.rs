@@ -195,22 +195,29 @@ fn get(m: &serde_json::Value, k: &str) -> f64 {
     m[k].as_f64().unwrap_or_else(|| panic!("{k}: {m}"))
 }
 
-#[test]
-fn the_bundled_payload_scenarios_show_the_seeds_claims() {
-    let [unshaped, plain, ztd, mztd] = payload_runs("shaping_payload_mode");
-    let residual = get(&unshaped, "residual_vibration");
-    for (name, m) in [("ZVD", &plain), ("ZTD", &ztd), ("MZTD", &mztd)] {
+/// What every set of payload runs shows: each shaped move cuts the residual
+/// vibration tenfold, and the zero-time-delay ones end on time.
+fn assert_tenfold_and_on_time([unshaped, plain, ztd, mztd]: &[serde_json::Value; 4]) {
+    let residual = get(unshaped, "residual_vibration");
+    for (name, m) in [("ZVD", plain), ("ZTD", ztd), ("MZTD", mztd)] {
         assert!(
             get(m, "residual_vibration") < residual / 10.0,
             "{name}: {m}"
         );
     }
-    // Plain shaping adds one damped period; the zero-time-delay variants end on time.
+    assert!(get(ztd, "added_delay_s") <= 1e-9 && get(mztd, "added_delay_s") <= 1e-9);
+}
+
+#[test]
+fn the_bundled_payload_scenarios_show_the_seeds_claims() {
+    let runs = payload_runs("shaping_payload_mode");
+    assert_tenfold_and_on_time(&runs);
+    let [_, plain, ztd, mztd] = runs;
+    // Plain shaping adds one damped period.
     assert!(
         (get(&plain, "added_delay_s") - 0.39247).abs() < 1e-4,
         "{plain}"
     );
-    assert!(get(&ztd, "added_delay_s") <= 1e-9 && get(&mztd, "added_delay_s") <= 1e-9);
     // The smoothness claim of ch. 4.
     assert!(get(&mztd, "peak_reference_jerk") < get(&ztd, "peak_reference_jerk"));
 }
@@ -223,15 +230,9 @@ fn on_the_rapier_arm_every_shaping_cuts_the_payloads_vibration_tenfold() {
     // shaped moves still cut the residual vibration tenfold, the
     // zero-time-delay ones end on time, and the modified one accelerates
     // the joints less (α′ > α, seed eq. 4.11).
-    let [unshaped, plain, ztd, mztd] = payload_runs("rapier_ur16e_payload");
-    let residual = get(&unshaped, "residual_vibration");
-    for (name, m) in [("ZVD", &plain), ("ZTD", &ztd), ("MZTD", &mztd)] {
-        assert!(
-            get(m, "residual_vibration") < residual / 10.0,
-            "{name}: {m}"
-        );
-    }
-    assert!(get(&ztd, "added_delay_s") <= 1e-9 && get(&mztd, "added_delay_s") <= 1e-9);
+    let runs = payload_runs("rapier_ur16e_payload");
+    assert_tenfold_and_on_time(&runs);
+    let [_, _, ztd, mztd] = runs;
     assert!(
         get(&mztd, "peak_joint_acceleration") < get(&ztd, "peak_joint_acceleration"),
         "MZTD {mztd}\nZTD {ztd}"

@@ -201,7 +201,8 @@ fn least_squares(
         let jtj = jacobian.tr_mul(&jacobian);
         let jtr = jacobian.tr_mul(&r);
         let before = r.norm_squared();
-        let mut improved = false;
+        // The cost of the step taken, if one is.
+        let mut after = None;
         while lambda < 1e12 {
             let damped = &jtj + DMatrix::from_diagonal(&jtj.diagonal()) * lambda;
             let Some(step) = damped.lu().solve(&(-&jtr)) else {
@@ -218,15 +219,16 @@ fn least_squares(
             let valid = trial
                 .iter()
                 .all(|m| m.omega_rad_s > 0.0 && (0.0..max_damping).contains(&m.damping));
-            if valid && cost(&trial) < before {
+            let trial_cost = if valid { cost(&trial) } else { f64::INFINITY };
+            if trial_cost < before {
                 modes = trial;
                 lambda = (lambda / 10.0).max(1e-12);
-                improved = true;
+                after = Some(trial_cost);
                 break;
             }
             lambda *= 10.0;
         }
-        if !improved || (before - cost(&modes)) < 1e-15 * before {
+        if after.is_none_or(|a| before - a < 1e-15 * before) {
             break;
         }
     }
