@@ -4,7 +4,7 @@
 use serde::{Deserialize, Serialize};
 
 use super::{Gravity, InvalidParameter, Plant, PlantError, finite, non_negative, positive};
-use crate::ode::Rk4;
+use crate::ode::Rk46;
 use crate::port::{Layout, Port};
 
 /// Physical parameters of one flexible joint, as a scenario file names them.
@@ -65,7 +65,8 @@ impl Gravity for FlexibleJointParams {
 /// J θ̈ + K (θ − q) + D (θ̇ − q̇) = τ
 /// ```
 ///
-/// integrated by fixed-step RK4 over whatever step the master asks for.
+/// integrated by fixed-step RK46-NL ([`Rk46`]) over whatever step the master
+/// asks for.
 /// Input `tau` (N·m); outputs `q`, `qd`, `theta`, `thetad`, and the
 /// transmitted torque `spring_torque` K(θ − q) + D(θ̇ − q̇).
 #[derive(Debug, Clone)]
@@ -73,7 +74,7 @@ pub struct FlexibleJoint {
     params: FlexibleJointParams,
     /// x = [q, q̇, θ, θ̇].
     state: [f64; 4],
-    rk4: Rk4,
+    integrator: Rk46,
     inputs: Layout,
     outputs: Layout,
 }
@@ -86,7 +87,7 @@ impl FlexibleJoint {
         Ok(FlexibleJoint {
             state: [a, 0.0, a, 0.0],
             params,
-            rk4: Rk4::new(4),
+            integrator: Rk46::new(4),
             inputs: Layout::new(vec![Port::new("tau", "N·m", 1, "motor torque")]),
             outputs: Layout::new(vec![
                 Port::new("q", "rad", 1, "link angle"),
@@ -130,7 +131,7 @@ impl Plant for FlexibleJoint {
     fn step(&mut self, input: &[f64], dt_s: f64) -> Result<(), PlantError> {
         let mut x = self.state;
         let params = &self.params;
-        self.rk4
+        self.integrator
             .step(&mut x, dt_s, |x, dx| derivative(params, input[0], x, dx));
         if x.iter().any(|v| !v.is_finite()) {
             return Err(PlantError::NotFinite(format!("q, q̇, θ, θ̇ = {x:?}")));

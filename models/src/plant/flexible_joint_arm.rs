@@ -12,20 +12,24 @@ use crate::dynamics::{
     Frame, Workspace, gravity_torque, kinetic_energy, link_frames, mass_matrix, potential_energy,
     tool_jacobian, tool_point,
 };
-use crate::ode::Rk4;
+use crate::ode::Rk46;
 use crate::port::{Layout, Port};
 use crate::robot::Robot;
 
 /// The velocity scale ε of the smoothed Coulomb friction
 /// τ_c·tanh(θ̇/ε) (rad/s): below it the friction torque falls linearly to
-/// zero instead of switching sign, which keeps the ODE smooth for RK4.
+/// zero instead of switching sign, which keeps the ODE smooth for the
+/// integrator.
 pub const COULOMB_SMOOTHING_RAD_S: f64 = 1e-3;
 
 /// The default bound on ω_max·h, the highest natural frequency times the
-/// RK4 substep. RK4 is stable up to ω h ≈ 2.8; at ω h = 1 it damps that
-/// mode numerically by ζ ≈ (ωh)⁵/144 ≈ 0.7 % and shifts its frequency by
-/// ≈ (ωh)⁴/120 ≈ 0.8 %, lower modes by far less.
-pub const DEFAULT_MAX_OMEGA_H: f64 = 1.0;
+/// substep. [`Rk46`] is stable up to ω h ≈ 3.8; at ω h = 1.8 it damps that
+/// mode numerically by ζ ≈ 5·10⁻⁵ (a thousandth of a drive's 5 %) and
+/// shifts its frequency by −0.7 %, lower modes by far less (ζ ≈ 2·10⁻⁵ and
+/// −0.05 % at ω h = 1). Classical RK4 needs ω h ≤ 1 for the same frequency
+/// error and then damps the mode by ζ ≈ 0.6 %: 7.2 evaluations of the
+/// dynamics per 1.8 rad of the fastest phase against RK46-NL's 6.
+pub const DEFAULT_MAX_OMEGA_H: f64 = 1.8;
 
 /// A serial arm with flexible joints, Spong's model (M. W. Spong, "Modeling
 /// and control of elastic joint robots", ASME JDSMC 1987), link angles q and
@@ -40,7 +44,8 @@ pub const DEFAULT_MAX_OMEGA_H: f64 = 1.0;
 /// ε = [`COULOMB_SMOOTHING_RAD_S`]. M, C and g come from
 /// [`crate::dynamics`]; q̈ by Cholesky of M.
 ///
-/// Each [`Plant::step`] of dt integrates by classical RK4 in
+/// Each [`Plant::step`] of dt integrates by the low-dissipation RK46-NL
+/// ([`Rk46`]) in
 /// [`FlexibleJointArm::substeps`] equal substeps, as many as keep
 /// ω_max·h ≤ [`DEFAULT_MAX_OMEGA_H`] (or the bound set with
 /// [`FlexibleJointArm::with_max_omega_h`]), ω_max the highest natural
@@ -66,7 +71,7 @@ pub struct FlexibleJointArm {
     tool_m: [f64; 3],
     omega_max_rad_s: f64,
     max_omega_h: f64,
-    rk4: Rk4,
+    integrator: Rk46,
     inputs: Layout,
     outputs: Layout,
     bodies: Vec<Body>,
@@ -125,7 +130,7 @@ impl FlexibleJointArm {
             tool_m: [0.0; 3],
             omega_max_rad_s: 0.0,
             max_omega_h: DEFAULT_MAX_OMEGA_H,
-            rk4: Rk4::new(4 * n),
+            integrator: Rk46::new(4 * n),
             inputs: Layout::new(vec![Port::new("tau", "N·m", n, "motor torque")]),
             outputs: Layout::new(vec![
                 Port::new("q", "rad", n, "link angle"),
@@ -164,14 +169,16 @@ impl FlexibleJointArm {
     }
 
     /// The same arm integrated with substeps of ω_max·h ≤ `max_omega_h`
-    /// (below RK4's stability limit ≈ 2.8; smaller is more accurate).
+    /// (below the integrator's stability limit [`Rk46::STABLE_OMEGA_H`];
+    /// smaller is more accurate).
     ///
     /// # Panics
-    /// If `max_omega_h` is not in (0, 2.8].
+    /// If `max_omega_h` is not in (0, [`Rk46::STABLE_OMEGA_H`]].
     pub fn with_max_omega_h(mut self, max_omega_h: f64) -> Self {
         assert!(
-            max_omega_h > 0.0 && max_omega_h <= 2.8,
-            "ω h = {max_omega_h} is outside RK4's stable (0, 2.8]"
+            max_omega_h > 0.0 && max_omega_h <= Rk46::STABLE_OMEGA_H,
+            "ω h = {max_omega_h} is outside the integrator's stable (0, {}]",
+            Rk46::STABLE_OMEGA_H
         );
         self.max_omega_h = max_omega_h;
         self
@@ -220,7 +227,7 @@ impl FlexibleJointArm {
         omega.split_off(n)
     }
 
-    /// The number of RK4 substeps a step of `dt_s` takes:
+    /// The number of substeps a step of `dt_s` takes:
     /// ⌈ω_max·dt / max ω h⌉, at least one.
     pub fn substeps(&self, dt_s: f64) -> usize {
         ((self.omega_max_rad_s * dt_s / self.max_omega_h).ceil() as usize).max(1)
@@ -383,7 +390,7 @@ impl Plant for FlexibleJointArm {
         x.copy_from_slice(&self.state);
         let (robot, dynamics, spring) = (&self.robot, &mut self.dynamics, &mut self.spring);
         for _ in 0..substeps {
-            self.rk4.step(x, h, |x, dx| {
+            self.integrator.step(x, h, |x, dx| {
                 derivative(robot, dynamics, spring, input, x, dx)
             });
         }
@@ -526,17 +533,17 @@ mod tests {
     fn undamped_free_motion_conserves_energy() {
         // UR16e, no gravity, damping or friction, τ = 0, from link rates of
         // 0.5–1 rad/s and spring deflections holding 0.05 J per joint, for
-        // 10 s. Steps of 1 ms in substeps with ω_max h ≤ 0.1 (36 substeps of
-        // 27.8 µs for ω_max ≈ 3.51·10³ rad/s at this pose): RK4 then loses
-        // ≈ (ωh)⁶/72 of the highest mode's energy per substep, 0.5 % of that
-        // mode's share over 10 s.
+        // 10 s. Steps of 1 ms in substeps with ω_max h ≤ 0.2 (18 substeps of
+        // 55.6 µs for ω_max ≈ 3.51·10³ rad/s at this pose): RK46-NL then
+        // loses 1 − |R(0.2i)|² ≈ 6·10⁻⁹ of the highest mode's energy per
+        // substep, 0.1 % of that mode's share over 10 s.
         let robot = conservative(presets::ur16e());
         let mut rng = Lcg(17);
         let q = rng.vector(6, -2.0, 2.0);
         let mut arm = FlexibleJointArm::new(&robot, &q)
             .unwrap()
-            .with_max_omega_h(0.1);
-        assert_eq!(arm.substeps(1e-3), 36);
+            .with_max_omega_h(0.2);
+        assert_eq!(arm.substeps(1e-3), 18);
         let qd = rng.vector(6, 0.5, 1.0);
         let theta: Vec<f64> = q
             .iter()
