@@ -32,7 +32,7 @@ pub struct Rk46 {
     rate: Vec<f64>,
 }
 
-/// a_i of the 2N-storage form (Berland, Bogey, Bailly 2006, Table 1).
+/// a_i of the 2N-storage form (Berland, Bogey, Bailly 2006).
 const A: [f64; 6] = [
     0.0,
     -0.737101392796,
@@ -42,7 +42,7 @@ const A: [f64; 6] = [
     -2.813971388035,
 ];
 
-/// b_i of the 2N-storage form (Berland, Bogey, Bailly 2006, Table 1).
+/// b_i of the 2N-storage form (Berland, Bogey, Bailly 2006).
 const B: [f64; 6] = [
     0.032918605146,
     0.823256998200,
