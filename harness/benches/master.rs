@@ -4,41 +4,15 @@
 //!
 //! `cargo bench -p harness --bench master`
 
-use std::hint::black_box;
-use std::io::Cursor;
-use std::path::Path;
+mod common;
 
+use std::io::Cursor;
+
+use common::{bundled, info, recorded, recorded_inline, unrecorded};
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use harness::assemble;
-use harness::cosim::{Frame, Level, Observer, simulate};
-use harness::record::{BackgroundRecorder, Recorder, RunInfo};
-use harness::scenario::{self, Scenario};
-
-/// Observes nothing: the cost of the simulation alone.
-struct Nothing;
-
-impl Observer for Nothing {
-    fn frame(&mut self, frame: &Frame) -> Result<(), String> {
-        black_box(frame.plant.values());
-        Ok(())
-    }
-    fn event(&mut self, _: u64, _: Level, _: &str) -> Result<(), String> {
-        Ok(())
-    }
-}
-
-fn bundled(name: &str) -> Scenario {
-    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join(format!("../scenarios/{name}.toml"));
-    scenario::load(&path).expect("the bundled scenario loads")
-}
-
-fn info() -> RunInfo {
-    RunInfo {
-        metadata: Default::default(),
-        source_path: "bench.toml".into(),
-        source_text: String::new(),
-    }
-}
+use harness::cosim::simulate;
+use harness::record::Recorder;
 
 fn master(c: &mut Criterion) {
     let scenario = bundled("pd_step_flexible_joint");
@@ -46,9 +20,7 @@ fn master(c: &mut Criterion) {
     let mut group = c.benchmark_group("master_3s_flexible_joint_pd");
     group.throughput(Throughput::Elements(ticks));
     group.sample_size(20);
-    group.bench_function("no_recording", |b| {
-        b.iter(|| simulate(&mut assemble::run(&scenario), &mut Nothing))
-    });
+    group.bench_function("no_recording", |b| b.iter(|| unrecorded(&scenario)));
     group.bench_function("recording_to_memory", |b| {
         b.iter(|| {
             let mut run = assemble::run(&scenario);
@@ -93,32 +65,12 @@ fn six_axis(c: &mut Criterion) {
         let scenario = bundled(name);
         let clock = assemble::clock(&scenario);
         group.throughput(Throughput::Elements(clock.duration_ns / clock.step_ns + 1));
-        let recorder = |run: &harness::cosim::Run| {
-            let layouts = assemble::recorded_layouts(run);
-            Recorder::new(Cursor::new(Vec::new()), &layouts, run.plant.bodies(), &info()).unwrap()
-        };
-        group.bench_function(name, |b| {
-            b.iter(|| {
-                let mut run = assemble::run(&scenario);
-                let mut recorder = BackgroundRecorder::start(recorder(&run));
-                let outcome = simulate(&mut run, &mut recorder);
-                recorder
-                    .finish(0, &serde_json::json!({}), &outcome)
-                    .unwrap()
-            })
-        });
+        group.bench_function(name, |b| b.iter(|| recorded(&scenario)));
         group.bench_function(format!("{name}/recording_inline"), |b| {
-            b.iter(|| {
-                let mut run = assemble::run(&scenario);
-                let mut recorder = recorder(&run);
-                let outcome = simulate(&mut run, &mut recorder);
-                recorder
-                    .finish(0, &serde_json::json!({}), &outcome)
-                    .unwrap()
-            })
+            b.iter(|| recorded_inline(&scenario))
         });
         group.bench_function(format!("{name}/no_recording"), |b| {
-            b.iter(|| simulate(&mut assemble::run(&scenario), &mut Nothing))
+            b.iter(|| unrecorded(&scenario))
         });
     }
     group.finish();

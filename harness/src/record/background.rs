@@ -1,68 +1,158 @@
 //! Recording on a thread of its own: the master copies each tick's values
-//! into a queue and goes on simulating while a [`Recorder`] on another
+//! into a batch and goes on simulating while a [`Recorder`] on another
 //! thread encodes, compresses and writes them. The file is the same, byte
 //! for byte, as the [`Recorder`] writes on the master's thread; only the
 //! master no longer waits for it.
+//!
+//! The writer is never woken by the master: it looks for batches every
+//! [`POLL`]. Waking a sleeping thread is what costs here, not the copy nor
+//! the writing: on the 2-vCPU VM this was built on, a master that woke a
+//! do-nothing thread every 8 ticks ran the UR16e ODE arm 39 % slower (31.9
+//! against 22.7 ms for 3 s), every 64 ticks 8 % slower; the same thread
+//! polling every 0.5 ms cost it 1–5 %. A batch is one flat buffer of
+//! values, so that handing 64 ticks over moves a few buffers, not 64 × 7.
 
 use std::io::{Seek, Write};
-use std::sync::mpsc::{Receiver, SyncSender, sync_channel};
+use std::sync::mpsc::{Receiver, SyncSender, TryRecvError, sync_channel};
 use std::thread::JoinHandle;
+use std::time::Duration;
 
 use models::plant::Pose;
-use models::port::Signals;
+use models::port::{Layout, Signals};
 use serde_json::Value;
 
 use super::Every;
 use super::writer::{RecordError, Recorder};
 use crate::cosim::{Frame, Level, Observer, Outcome};
 
-/// Messages the master gathers before it hands them over together: one
-/// wake-up of the writer per batch, not per tick.
-const BATCH: usize = 64;
+/// Ticks the master gathers before it hands them over together.
+const BATCH: usize = 32;
 
-/// Batches the master may run ahead of the writer before it waits for it.
-const QUEUE_BATCHES: usize = 8;
+/// Batches the master may run ahead of the writer before it waits for it:
+/// a few polls' worth for the fastest plant (the ODE arm's 64 ticks take
+/// about 0.6 ms).
+const QUEUE_BATCHES: usize = 16;
+
+/// How long the writer sleeps when it finds nothing to write.
+const POLL: Duration = Duration::from_micros(250);
 
 /// A [`Recorder`] running on its own thread, as an [`Observer`] of the
-/// master. A write that fails stops the writer; the master learns of it at
-/// its next tick (its frame or event is refused with the writer's error),
-/// and [`BackgroundRecorder::finish`] returns that error.
+/// master. A write that fails stops the writer; the master learns of it
+/// when it next hands a batch over (that tick's frame is refused with the
+/// writer's error), and [`BackgroundRecorder::finish`] returns that error.
 pub struct BackgroundRecorder<W: Write + Seek + Send + 'static> {
     writer: Option<Writer<W>>,
     /// What has not been handed over yet.
-    batch: Vec<Message>,
+    batch: Batch,
     /// Why the writer stopped, once it has.
     failure: Option<RecordError>,
     /// When the writer next wants body poses (as its recorder schedules
     /// `/tf`), `None` without a `/tf`.
     tf: Option<Every>,
-    /// Ticks the writer has written, for reuse.
-    spare: Receiver<Tick>,
+    /// Batches the writer has written, for reuse.
+    spare: Receiver<Batch>,
 }
 
 /// The writer thread and the queue to it.
 struct Writer<W: Write + Seek + Send + 'static> {
-    queue: SyncSender<Vec<Message>>,
+    queue: SyncSender<Batch>,
     thread: JoinHandle<Result<Recorder<W>, RecordError>>,
 }
 
-/// What the master hands the writer, in order.
-enum Message {
-    Tick(Tick),
-    Event {
-        t_ns: u64,
-        level: Level,
-        message: String,
-    },
-}
-
-/// One tick's values, owned: a [`Frame`] without its borrows.
-struct Tick {
-    t_ns: u64,
-    /// The frame's six signal groups' values, in [`Frame`]'s order.
-    values: [Vec<f64>; 6],
+/// Consecutive ticks and the events among them, owned and flat: each
+/// tick's six signal groups one after the other in `values`, so that a
+/// batch is a handful of buffers however many ticks it holds.
+#[derive(Default)]
+struct Batch {
+    ticks: Vec<Tick>,
+    /// Every tick's values, tick after tick, the groups in [`Frame`]'s order.
+    values: Vec<f64>,
     /// Body poses, on the ticks the writer wants them.
     poses: Vec<Pose>,
+    /// Events, each after the ticks gathered before it.
+    events: Vec<Event>,
+}
+
+/// Where one tick's values and poses are in its [`Batch`].
+struct Tick {
+    t_ns: u64,
+    /// End of this tick's values, past the previous tick's.
+    values_end: usize,
+    /// End of this tick's poses, past the previous tick's.
+    poses_end: usize,
+}
+
+/// An [`Observer::event`], held until its batch is written.
+struct Event {
+    /// Ticks of the batch that come before it.
+    after_ticks: usize,
+    t_ns: u64,
+    level: Level,
+    message: String,
+}
+
+impl Batch {
+    fn is_full(&self) -> bool {
+        self.ticks.len() >= BATCH
+    }
+
+    fn clear(&mut self) {
+        self.ticks.clear();
+        self.values.clear();
+        self.poses.clear();
+        self.events.clear();
+    }
+
+    /// Appends `frame`'s values, and its poses if `posed`.
+    fn push(&mut self, frame: &Frame, posed: bool) {
+        for signals in frame.signals() {
+            self.values.extend_from_slice(signals.values());
+        }
+        if posed {
+            self.poses.extend_from_slice(frame.poses);
+        }
+        self.ticks.push(Tick {
+            t_ns: frame.t_ns,
+            values_end: self.values.len(),
+            poses_end: self.poses.len(),
+        });
+    }
+
+    /// Writes the batch in order, each tick as `layouts` lay it out.
+    fn write<W: Write + Seek>(
+        &self,
+        recorder: &mut Recorder<W>,
+        layouts: &[Layout; 6],
+    ) -> Result<(), RecordError> {
+        let mut events = self.events.iter().peekable();
+        let (mut values_start, mut poses_start) = (0, 0);
+        for (k, tick) in self.ticks.iter().enumerate() {
+            while let Some(event) = events.next_if(|e| e.after_ticks == k) {
+                recorder.write_event(event.t_ns, event.level, &event.message)?;
+            }
+            let mut values = &self.values[values_start..tick.values_end];
+            let mut group = |g: usize| {
+                let (head, rest) = values.split_at(layouts[g].len());
+                values = rest;
+                Signals::new(&layouts[g], head)
+            };
+            recorder.write_frame(&Frame {
+                t_ns: tick.t_ns,
+                reference: group(0),
+                plant: group(1),
+                sensed: group(2),
+                command: group(3),
+                applied: group(4),
+                internal: group(5),
+                poses: &self.poses[poses_start..tick.poses_end],
+            })?;
+            (values_start, poses_start) = (tick.values_end, tick.poses_end);
+        }
+        for event in events {
+            recorder.write_event(event.t_ns, event.level, &event.message)?;
+        }
+        Ok(())
+    }
 }
 
 impl<W: Write + Seek + Send + 'static> BackgroundRecorder<W> {
@@ -70,14 +160,14 @@ impl<W: Write + Seek + Send + 'static> BackgroundRecorder<W> {
     pub fn start(recorder: Recorder<W>) -> Self {
         let tf = recorder.tf_schedule();
         let (queue, inbox) = sync_channel(QUEUE_BATCHES);
-        let (recycle, spare) = sync_channel(QUEUE_BATCHES * BATCH);
+        let (recycle, spare) = sync_channel(QUEUE_BATCHES + 2);
         let thread = std::thread::Builder::new()
             .name("recorder".into())
             .spawn(move || write_all(recorder, &inbox, &recycle))
             .expect("spawning the recorder thread");
         BackgroundRecorder {
             writer: Some(Writer { queue, thread }),
-            batch: Vec::with_capacity(BATCH),
+            batch: Batch::default(),
             failure: None,
             tf,
             spare,
@@ -87,7 +177,12 @@ impl<W: Write + Seek + Send + 'static> BackgroundRecorder<W> {
     /// Waits for the writer to write everything queued, then writes the
     /// scores, the outcome and the summary as [`Recorder::finish`] does;
     /// returns the sink, or the error that stopped the writer.
-    pub fn finish(mut self, t_ns: u64, metrics: &Value, outcome: &Outcome) -> Result<W, RecordError> {
+    pub fn finish(
+        mut self,
+        t_ns: u64,
+        metrics: &Value,
+        outcome: &Outcome,
+    ) -> Result<W, RecordError> {
         match self.stop() {
             Some(recorder) => recorder.finish(t_ns, metrics, outcome),
             None => Err(self
@@ -97,19 +192,12 @@ impl<W: Write + Seek + Send + 'static> BackgroundRecorder<W> {
         }
     }
 
-    /// Queues `message` for the writer, handing the batch over when it is
-    /// full; the writer's error if it has stopped.
-    fn send(&mut self, message: Message) -> Result<(), String> {
-        self.batch.push(message);
-        if self.batch.len() < BATCH {
-            return Ok(());
-        }
-        self.hand_over()
-    }
-
-    /// Hands the batch to the writer; its error if it has stopped.
+    /// Hands the batch to the writer, going on with a written one; the
+    /// writer's error if it has stopped.
     fn hand_over(&mut self) -> Result<(), String> {
-        let batch = std::mem::replace(&mut self.batch, Vec::with_capacity(BATCH));
+        let mut next = self.spare.try_recv().unwrap_or_default();
+        next.clear();
+        let batch = std::mem::replace(&mut self.batch, next);
         if let Some(writer) = &self.writer
             && writer.queue.send(batch).is_ok()
         {
@@ -130,6 +218,8 @@ impl<W: Write + Seek + Send + 'static> BackgroundRecorder<W> {
         // listening, which its result tells).
         let _ = queue.send(std::mem::take(&mut self.batch));
         drop(queue);
+        // Rather than let it sleep out its poll.
+        thread.thread().unpark();
         match thread.join() {
             Ok(Ok(recorder)) => Some(recorder),
             Ok(Err(failure)) => {
@@ -150,33 +240,28 @@ impl<W: Write + Seek + Send + 'static> Drop for BackgroundRecorder<W> {
 
 impl<W: Write + Seek + Send + 'static> Observer for BackgroundRecorder<W> {
     fn frame(&mut self, frame: &Frame) -> Result<(), String> {
-        let mut tick = self.spare.try_recv().unwrap_or_else(|_| Tick {
-            t_ns: 0,
-            values: Default::default(),
-            poses: Vec::new(),
+        let posed = self.tf.as_mut().is_some_and(|tf| {
+            let due = tf.due(frame.t_ns);
+            if due {
+                tf.advance();
+            }
+            due
         });
-        tick.t_ns = frame.t_ns;
-        let parts = frame.signals();
-        for (values, signals) in tick.values.iter_mut().zip(parts) {
-            values.clear();
-            values.extend_from_slice(signals.values());
+        self.batch.push(frame, posed);
+        if self.batch.is_full() {
+            return self.hand_over();
         }
-        tick.poses.clear();
-        if let Some(tf) = &mut self.tf
-            && tf.due(frame.t_ns)
-        {
-            tick.poses.extend_from_slice(frame.poses);
-            tf.advance();
-        }
-        self.send(Message::Tick(tick))
+        Ok(())
     }
 
     fn event(&mut self, t_ns: u64, level: Level, message: &str) -> Result<(), String> {
-        self.send(Message::Event {
+        self.batch.events.push(Event {
+            after_ticks: self.batch.ticks.len(),
             t_ns,
             level,
             message: message.to_string(),
-        })
+        });
+        Ok(())
     }
 
     fn wants_poses(&self, t_ns: u64) -> bool {
@@ -185,39 +270,26 @@ impl<W: Write + Seek + Send + 'static> Observer for BackgroundRecorder<W> {
 }
 
 /// The writer thread: writes what comes from `inbox` until the master hangs
-/// up, handing each tick back on `recycle`; returns the recorder to be
-/// finished, or the first error.
+/// up, handing each batch back on `recycle`; returns the recorder to be
+/// finished, or the first error. It looks for batches every [`POLL`]
+/// rather than waiting to be woken, so that the master never wakes it.
 fn write_all<W: Write + Seek>(
     mut recorder: Recorder<W>,
-    inbox: &Receiver<Vec<Message>>,
-    recycle: &SyncSender<Tick>,
+    inbox: &Receiver<Batch>,
+    recycle: &SyncSender<Batch>,
 ) -> Result<Recorder<W>, RecordError> {
     let layouts = recorder.layouts().clone();
-    for message in inbox.iter().flatten() {
-        match message {
-            Message::Tick(tick) => {
-                let signals = |k: usize| Signals::new(&layouts[k], &tick.values[k]);
-                recorder.write_frame(&Frame {
-                    t_ns: tick.t_ns,
-                    reference: signals(0),
-                    plant: signals(1),
-                    sensed: signals(2),
-                    command: signals(3),
-                    applied: signals(4),
-                    internal: signals(5),
-                    poses: &tick.poses,
-                })?;
-                // A full pool only means the master allocates a tick anew.
-                let _ = recycle.try_send(tick);
+    loop {
+        match inbox.try_recv() {
+            Ok(batch) => {
+                batch.write(&mut recorder, &layouts)?;
+                // A full pool only means the master allocates a batch anew.
+                let _ = recycle.try_send(batch);
             }
-            Message::Event {
-                t_ns,
-                level,
-                message,
-            } => recorder.write_event(t_ns, level, &message)?,
+            Err(TryRecvError::Empty) => std::thread::park_timeout(POLL),
+            Err(TryRecvError::Disconnected) => return Ok(recorder),
         }
     }
-    Ok(recorder)
 }
 
 #[cfg(test)]
@@ -273,7 +345,8 @@ mod tests {
     fn the_writer_thread_writes_the_same_file_as_the_master_would() {
         // The 6-axis arm: every topic, /tf every 10 ms.
         let file = |background| {
-            let (outcome, sink) = record("pd_ur16e_joint_move", Cursor::new(Vec::new()), background);
+            let (outcome, sink) =
+                record("pd_ur16e_joint_move", Cursor::new(Vec::new()), background);
             assert_eq!(outcome, Outcome::Completed);
             sink.unwrap().into_inner()
         };
@@ -325,10 +398,19 @@ mod tests {
         let Outcome::Failed { t_s, reason } = &outcome else {
             panic!("the run completed on a full disk");
         };
-        assert!(reason.starts_with("recording: ") && reason.contains("no space left"), "{reason}");
+        assert!(
+            reason.starts_with("recording: ") && reason.contains("no space left"),
+            "{reason}"
+        );
         // Told within the batches the master may have queued ahead.
-        assert!(*t_s < 0.25 + 1e-3 * (BATCH * (QUEUE_BATCHES + 2)) as f64, "{t_s}");
-        let error = recorder.finish(0, &serde_json::json!({}), &outcome).err().expect("an error");
+        assert!(
+            *t_s < 0.25 + 1e-3 * (BATCH * (QUEUE_BATCHES + 2)) as f64,
+            "{t_s}"
+        );
+        let error = recorder
+            .finish(0, &serde_json::json!({}), &outcome)
+            .err()
+            .expect("an error");
         assert!(error.to_string().contains("no space left"), "{error}");
     }
 }
