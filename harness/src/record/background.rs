@@ -5,12 +5,13 @@
 //! master no longer waits for it.
 //!
 //! The writer is never woken by the master: it looks for batches every
-//! [`POLL`]. Waking a sleeping thread is what costs here, not the copy nor
-//! the writing: on the 2-vCPU VM this was built on, a master that woke a
-//! do-nothing thread every 8 ticks ran the UR16e ODE arm 39 % slower (31.9
-//! against 22.7 ms for 3 s), every 64 ticks 8 % slower; the same thread
-//! polling every 0.5 ms cost it 1–5 %. A batch is one flat buffer of
-//! values, so that handing 64 ticks over moves a few buffers, not 64 × 7.
+//! [`POLL`]. Waking a sleeping thread was the largest cost of recording
+//! on the 2-vCPU VM this was built on, larger than the copy or the
+//! writing: a master that woke a do-nothing thread every 8 ticks ran the
+//! UR16e ODE arm 39 % slower (31.9 against 22.7 ms for 3 s), every 64
+//! ticks 8 % slower; the same thread polling every 0.5 ms cost it 1–5 %.
+//! A batch is one flat buffer of values, so that handing 32 ticks over
+//! moves a few buffers, not 32 × 7.
 
 use std::io::{Seek, Write};
 use std::sync::mpsc::{Receiver, SyncSender, TryRecvError, sync_channel};
@@ -29,8 +30,8 @@ use crate::cosim::{Frame, Level, Observer, Outcome};
 const BATCH: usize = 32;
 
 /// Batches the master may run ahead of the writer before it waits for it:
-/// a few polls' worth for the fastest plant (the ODE arm's 64 ticks take
-/// about 0.6 ms).
+/// about 4 ms of the fastest plant (the ODE arm, 8 µs a tick), sixteen
+/// polls.
 const QUEUE_BATCHES: usize = 16;
 
 /// How long the writer sleeps when it finds nothing to write.
