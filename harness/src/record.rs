@@ -27,9 +27,9 @@
 //! every [`FLUSH_INTERVAL_NS`] of simulation time, so a run killed midway
 //! leaves a file readable up to the last flush.
 //!
-//! [`Recorder`] writes on the thread that calls it; `scenario run` wraps it
-//! in a [`BackgroundRecorder`], which writes the same file on a thread of
-//! its own while the master simulates on.
+//! [`Recorder`] writes on the thread that calls it; `scenario run` records
+//! with a [`BackgroundRecorder`], which makes a [`Recorder`] on a thread of
+//! its own and writes the same file there while the master simulates on.
 
 mod background;
 mod path;
@@ -42,7 +42,7 @@ mod writer;
 pub use background::BackgroundRecorder;
 pub use path::SignalPath;
 pub use reader::{ReadError, Recording};
-pub use writer::{RecordError, Recorder, RunInfo, create_new_file, next_run_path};
+pub use writer::{RecordError, Recorder, RunInfo, create_file, create_new_file, next_run_path};
 
 /// The recorded topics.
 pub mod topics {
@@ -73,6 +73,12 @@ pub mod topics {
 /// Simulation time between two `/tf` messages (100 Hz: enough to watch, a
 /// tenth of the size of every tick).
 pub const TF_INTERVAL_NS: u64 = 10_000_000;
+
+/// When `/tf` is written for a plant with `bodies`: from t = 0 every
+/// [`TF_INTERVAL_NS`]; never without bodies (no `/tf`).
+fn tf_schedule(bodies: &[models::plant::Body]) -> Option<Every> {
+    (!bodies.is_empty()).then(|| Every::new(0, TF_INTERVAL_NS))
+}
 
 /// Simulation time between two flushes of the recording.
 pub const FLUSH_INTERVAL_NS: u64 = 250_000_000;

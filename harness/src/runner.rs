@@ -7,7 +7,7 @@ use crate::assemble;
 use crate::cosim::{Outcome, simulate};
 use crate::metrics::{Scores, score};
 use crate::record::{
-    BackgroundRecorder, ReadError, RecordError, Recorder, Recording, RunInfo, next_run_path,
+    BackgroundRecorder, ReadError, RecordError, Recording, RunInfo, create_file, next_run_path,
 };
 use crate::scenario::{self, Scenario, ScenarioError};
 use crate::scoring::{ScoringPlan, TraceCollector};
@@ -82,13 +82,12 @@ pub fn run_scenario(
         .out
         .clone()
         .unwrap_or_else(|| next_run_path(&options.runs_dir, &scenario.name));
-    let recorder = Recorder::create(
-        &out,
-        &assemble::recorded_layouts(&run),
-        run.plant.bodies(),
-        &info,
-    )?;
-    let recorder = BackgroundRecorder::start(recorder);
+    let recorder = BackgroundRecorder::start(
+        create_file(&out)?,
+        assemble::recorded_layouts(&run),
+        run.plant.bodies().to_vec(),
+        info,
+    );
     let mut observers = (recorder, TraceCollector::new(&plan));
     let outcome = simulate(&mut run, &mut observers);
     let (recorder, collector) = observers;

@@ -37,7 +37,8 @@ pub fn info() -> RunInfo {
     }
 }
 
-/// A recorder of `run` into memory, with its 3D picture.
+/// A recorder of `run` into memory on the calling thread, with its 3D
+/// picture.
 fn recorder(run: &Run) -> Recorder<Cursor<Vec<u8>>> {
     let layouts = assemble::recorded_layouts(run);
     Recorder::new(
@@ -53,7 +54,10 @@ fn recorder(run: &Run) -> Recorder<Cursor<Vec<u8>>> {
 /// `scenario run` does; the file.
 pub fn recorded(scenario: &Scenario) -> Vec<u8> {
     let mut run = assemble::run(scenario);
-    let mut recorder = BackgroundRecorder::start(recorder(&run));
+    let layouts = assemble::recorded_layouts(&run);
+    let bodies = run.plant.bodies().to_vec();
+    let sink = Cursor::new(Vec::new());
+    let mut recorder = BackgroundRecorder::start(sink, layouts, bodies, info());
     let outcome = simulate(&mut run, &mut recorder);
     let sink = recorder.finish(0, &serde_json::json!({}), &outcome);
     sink.unwrap().into_inner()

@@ -18,12 +18,12 @@ use std::sync::mpsc::{Receiver, SyncSender, TryRecvError, sync_channel};
 use std::thread::JoinHandle;
 use std::time::Duration;
 
-use models::plant::Pose;
+use models::plant::{Body, Pose};
 use models::port::{Layout, Signals};
 use serde_json::Value;
 
-use super::Every;
-use super::writer::{RecordError, Recorder};
+use super::writer::{RecordError, Recorder, RunInfo};
+use super::{Every, tf_schedule};
 use crate::cosim::{Frame, Level, Observer, Outcome};
 
 /// Ticks the master gathers before it hands them over together.
@@ -157,14 +157,21 @@ impl Batch {
 }
 
 impl<W: Write + Seek + Send + 'static> BackgroundRecorder<W> {
-    /// Moves `recorder` to a thread of its own.
-    pub fn start(recorder: Recorder<W>) -> Self {
-        let tf = recorder.tf_schedule();
+    /// Starts a thread that makes the [`Recorder`] of `sink`, `layouts`,
+    /// `bodies` and `info` (as [`Recorder::new`]) and writes what the master
+    /// hands it: making the file's header, schemas and compressor is not
+    /// the master's time either. A recorder that cannot be made fails the
+    /// run as a failed write does.
+    pub fn start(sink: W, layouts: [Layout; 6], bodies: Vec<Body>, info: RunInfo) -> Self {
+        let tf = tf_schedule(&bodies);
         let (queue, inbox) = sync_channel(QUEUE_BATCHES);
         let (recycle, spare) = sync_channel(QUEUE_BATCHES + 2);
         let thread = std::thread::Builder::new()
             .name("recorder".into())
-            .spawn(move || write_all(recorder, &inbox, &recycle))
+            .spawn(move || {
+                let recorder = Recorder::new(sink, &layouts, &bodies, &info)?;
+                write_all(recorder, &layouts, &inbox, &recycle)
+            })
             .expect("spawning the recorder thread");
         BackgroundRecorder {
             writer: Some(Writer { queue, thread }),
@@ -270,20 +277,21 @@ impl<W: Write + Seek + Send + 'static> Observer for BackgroundRecorder<W> {
     }
 }
 
-/// The writer thread: writes what comes from `inbox` until the master hangs
-/// up, handing each batch back on `recycle`; returns the recorder to be
-/// finished, or the first error. It looks for batches every [`POLL`]
-/// rather than waiting to be woken, so that the master never wakes it.
+/// The writer thread: writes what comes from `inbox`, each tick as
+/// `layouts` lay it out, until the master hangs up, handing each batch back
+/// on `recycle`; returns the recorder to be finished, or the first error.
+/// It looks for batches every [`POLL`] rather than waiting to be woken, so
+/// that the master never wakes it.
 fn write_all<W: Write + Seek>(
     mut recorder: Recorder<W>,
+    layouts: &[Layout; 6],
     inbox: &Receiver<Batch>,
     recycle: &SyncSender<Batch>,
 ) -> Result<Recorder<W>, RecordError> {
-    let layouts = recorder.layouts().clone();
     loop {
         match inbox.try_recv() {
             Ok(batch) => {
-                batch.write(&mut recorder, &layouts)?;
+                batch.write(&mut recorder, layouts)?;
                 // A full pool only means the master allocates a batch anew.
                 let _ = recycle.try_send(batch);
             }
@@ -296,12 +304,9 @@ fn write_all<W: Write + Seek>(
 #[cfg(test)]
 mod tests {
     use std::io::Cursor;
-    use std::sync::Arc;
-    use std::sync::atomic::{AtomicBool, Ordering};
 
     use super::*;
-    use crate::cosim::simulate;
-    use crate::record::RunInfo;
+    use crate::cosim::{Run, simulate};
     use crate::{assemble, scenario};
 
     fn bundled(name: &str) -> scenario::Scenario {
@@ -327,15 +332,15 @@ mod tests {
     ) -> (Outcome, Result<W, RecordError>) {
         let mut run = assemble::run(&bundled(name));
         let layouts = assemble::recorded_layouts(&run);
-        let recorder = Recorder::new(sink, &layouts, run.plant.bodies(), &info()).unwrap();
         let end = serde_json::json!({});
         if background {
-            let mut recorder = BackgroundRecorder::start(recorder);
+            let bodies = run.plant.bodies().to_vec();
+            let mut recorder = BackgroundRecorder::start(sink, layouts, bodies, info());
             let outcome = simulate(&mut run, &mut recorder);
             let sink = recorder.finish(0, &end, &outcome);
             (outcome, sink)
         } else {
-            let mut recorder = recorder;
+            let mut recorder = Recorder::new(sink, &layouts, run.plant.bodies(), &info()).unwrap();
             let outcome = simulate(&mut run, &mut recorder);
             let sink = recorder.finish(0, &end, &outcome);
             (outcome, sink)
@@ -356,15 +361,16 @@ mod tests {
         assert!(inline == threaded, "the files differ");
     }
 
-    /// A sink that refuses every write once `full` is set, as a full disk does.
+    /// A disk with room for `room` bytes, which refuses the write that
+    /// would pass it.
     struct FillingDisk {
         inner: Cursor<Vec<u8>>,
-        full: Arc<AtomicBool>,
+        room: usize,
     }
 
     impl Write for FillingDisk {
         fn write(&mut self, buf: &[u8]) -> std::io::Result<usize> {
-            if self.full.load(Ordering::SeqCst) {
+            if self.inner.position() as usize + buf.len() > self.room {
                 return Err(std::io::Error::other("no space left on the test disk"));
             }
             self.inner.write(buf)
@@ -380,38 +386,73 @@ mod tests {
         }
     }
 
-    #[test]
-    fn a_failed_write_fails_the_run_and_finish_says_why() {
-        let full = Arc::new(AtomicBool::new(false));
+    /// Records `run` onto a disk with room for `room` bytes, on the writer
+    /// thread; the outcome, and the error finishing returned.
+    fn record_onto_filling_disk(mut run: Run, room: usize) -> (Outcome, RecordError) {
         let sink = FillingDisk {
             inner: Cursor::new(Vec::new()),
-            full: Arc::clone(&full),
+            room,
         };
-        // The header and schemas are written when the recorder is made; the
-        // first chunk's compressed data — streamed out as zstd fills a block,
-        // at the first flush (0.25 s) at the latest — meets the full disk.
-        let mut run = assemble::run(&bundled("pd_ur16e_joint_move"));
         let layouts = assemble::recorded_layouts(&run);
-        let recorder = Recorder::new(sink, &layouts, run.plant.bodies(), &info()).unwrap();
-        full.store(true, Ordering::SeqCst);
-        let mut recorder = BackgroundRecorder::start(recorder);
+        let bodies = run.plant.bodies().to_vec();
+        let mut recorder = BackgroundRecorder::start(sink, layouts, bodies, info());
         let outcome = simulate(&mut run, &mut recorder);
-        let Outcome::Failed { t_s, reason } = &outcome else {
+        let finished = recorder.finish(0, &serde_json::json!({}), &outcome);
+        (
+            outcome,
+            finished.err().expect("finishing on a full disk fails"),
+        )
+    }
+
+    /// The time of the failed `outcome`, after checking that it and
+    /// `error` say the disk is full.
+    fn failed_on_full_disk(outcome: &Outcome, error: &RecordError) -> f64 {
+        let Outcome::Failed { t_s, reason } = outcome else {
             panic!("the run completed on a full disk");
         };
         assert!(
             reason.starts_with("recording: ") && reason.contains("no space left"),
             "{reason}"
         );
-        // Told within the batches the master may have queued ahead.
-        assert!(
-            *t_s < 0.25 + 1e-3 * (BATCH * (QUEUE_BATCHES + 2)) as f64,
-            "{t_s}"
-        );
-        let error = recorder
-            .finish(0, &serde_json::json!({}), &outcome)
-            .err()
-            .expect("an error");
         assert!(error.to_string().contains("no space left"), "{error}");
+        *t_s
+    }
+
+    /// Simulation time within which the master hears of a failed writer:
+    /// the batches it may have queued ahead, and the one it is gathering.
+    fn told_within_s() -> f64 {
+        1e-3 * (BATCH * (QUEUE_BATCHES + 2)) as f64
+    }
+
+    #[test]
+    fn a_failed_write_fails_the_run_and_finish_says_why() {
+        let run = assemble::run(&bundled("pd_ur16e_joint_move"));
+        // Room for the recording of no tick at all (header, schemas,
+        // scene, summary), of which what the recorder writes when it is
+        // made is the start: the first chunk of ticks — streamed out as
+        // zstd fills a block, at the first flush (0.25 s) at the latest —
+        // meets the full disk.
+        let layouts = assemble::recorded_layouts(&run);
+        let empty = Recorder::new(
+            Cursor::new(Vec::new()),
+            &layouts,
+            run.plant.bodies(),
+            &info(),
+        )
+        .unwrap()
+        .finish(0, &serde_json::json!({}), &Outcome::Completed)
+        .unwrap()
+        .into_inner();
+        let (outcome, error) = record_onto_filling_disk(run, empty.len());
+        let t_s = failed_on_full_disk(&outcome, &error);
+        assert!(t_s < 0.25 + told_within_s(), "{t_s}");
+    }
+
+    #[test]
+    fn a_recorder_that_cannot_be_made_fails_the_run_at_its_start() {
+        let run = assemble::run(&bundled("pd_ur16e_joint_move"));
+        let (outcome, error) = record_onto_filling_disk(run, 0);
+        let t_s = failed_on_full_disk(&outcome, &error);
+        assert!(t_s < told_within_s(), "{t_s}");
     }
 }

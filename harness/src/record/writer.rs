@@ -14,7 +14,7 @@ use models::plant::Body;
 use models::port::{Layout, Signals};
 use serde_json::Value;
 
-use super::{Every, FLUSH_INTERVAL_NS, TF_INTERVAL_NS, scene, schema, topics, wire};
+use super::{Every, FLUSH_INTERVAL_NS, scene, schema, tf_schedule, topics, wire};
 use crate::cosim::{Frame, Level, Observer, Outcome};
 
 /// Why a recording could not be written.
@@ -63,15 +63,18 @@ pub struct Recorder<W: Write + Seek> {
     frame_channels: [u16; 6],
     events: u16,
     metrics: u16,
-    /// The layouts of the six per-tick groups, in [`Frame`]'s order.
-    layouts: [Layout; 6],
-    /// The `/tf` channel and the bodies it shows, for plants with a 3D picture.
-    tf: Option<(u16, Vec<Body>)>,
+    /// `/tf`, for plants with a 3D picture.
+    tf: Option<TfChannel>,
     sequence: u32,
     flush: Every,
-    /// When `/tf` is next written (if there is a `/tf`).
-    tf_schedule: Every,
     buffer: Vec<u8>,
+}
+
+/// The `/tf` channel, the bodies it shows and when it is next written.
+struct TfChannel {
+    channel: u16,
+    bodies: Vec<Body>,
+    schedule: Every,
 }
 
 impl Recorder<BufWriter<File>> {
@@ -83,12 +86,18 @@ impl Recorder<BufWriter<File>> {
         bodies: &[Body],
         info: &RunInfo,
     ) -> Result<Self, RecordError> {
-        let file = create_new_file(path).map_err(|source| RecordError::Create {
-            path: path.to_path_buf(),
-            source,
-        })?;
-        Recorder::new(BufWriter::new(file), layouts, bodies, info)
+        Recorder::new(create_file(path)?, layouts, bodies, info)
     }
+}
+
+/// The new file `path` to record into, buffered; an error if it exists
+/// (runs are never overwritten) or cannot be made.
+pub fn create_file(path: &Path) -> Result<BufWriter<File>, RecordError> {
+    let file = create_new_file(path).map_err(|source| RecordError::Create {
+        path: path.to_path_buf(),
+        source,
+    })?;
+    Ok(BufWriter::new(file))
 }
 
 impl<W: Write + Seek> Recorder<W> {
@@ -124,12 +133,15 @@ impl<W: Write + Seek> Recorder<W> {
         }
         let events = add_protobuf_channel::<Log, _>(&mut mcap, topics::EVENTS)?;
         let metrics = add_json_channel(&mut mcap, topics::METRICS, &schema::metrics())?;
-        let tf = if bodies.is_empty() {
-            None
-        } else {
-            let tf = add_protobuf_channel::<FrameTransforms, _>(&mut mcap, topics::TF)?;
-            Some((tf, bodies.to_vec()))
-        };
+        let tf = tf_schedule(bodies)
+            .map(|schedule| {
+                Ok::<_, RecordError>(TfChannel {
+                    channel: add_protobuf_channel::<FrameTransforms, _>(&mut mcap, topics::TF)?,
+                    bodies: bodies.to_vec(),
+                    schedule,
+                })
+            })
+            .transpose()?;
         let scene = (!bodies.is_empty())
             .then(|| add_protobuf_channel::<SceneUpdate, _>(&mut mcap, topics::SCENE))
             .transpose()?;
@@ -146,14 +158,12 @@ impl<W: Write + Seek> Recorder<W> {
         })?;
         let mut recorder = Recorder {
             mcap,
-            layouts: layouts.clone(),
             frame_channels,
             events,
             metrics,
             tf,
             sequence: 0,
             flush: Every::new(FLUSH_INTERVAL_NS, FLUSH_INTERVAL_NS),
-            tf_schedule: Every::new(0, TF_INTERVAL_NS),
             buffer: Vec::with_capacity(256),
         };
         if let Some(scene) = scene {
@@ -234,16 +244,6 @@ impl<W: Write + Seek> Recorder<W> {
         self.write_protobuf(self.events, t_ns, &scene::log(t_ns, level, message))
     }
 
-    /// The layouts of the six per-tick groups it was made with.
-    pub(super) fn layouts(&self) -> &[Layout; 6] {
-        &self.layouts
-    }
-
-    /// When `/tf` is next written; `None` if the run has no `/tf`.
-    pub(super) fn tf_schedule(&self) -> Option<Every> {
-        self.tf.as_ref().map(|_| self.tf_schedule)
-    }
-
     /// Writes one tick.
     pub(super) fn write_frame(&mut self, frame: &Frame) -> Result<(), RecordError> {
         let parts = frame.signals();
@@ -255,13 +255,12 @@ impl<W: Write + Seek> Recorder<W> {
             }
             self.write(self.frame_channels[k], frame.t_ns)?;
         }
-        if let Some((channel, bodies)) = &self.tf
-            && self.tf_schedule.due(frame.t_ns)
-        {
-            let transforms = scene::frame_transforms(frame.t_ns, bodies, frame.poses);
-            let channel = *channel;
+        let due = self.tf.as_mut().filter(|tf| tf.schedule.due(frame.t_ns));
+        if let Some(tf) = due {
+            tf.schedule.advance();
+            let transforms = scene::frame_transforms(frame.t_ns, &tf.bodies, frame.poses);
+            let channel = tf.channel;
             self.write_protobuf(channel, frame.t_ns, &transforms)?;
-            self.tf_schedule.advance();
         }
         if self.flush.due(frame.t_ns) {
             self.mcap.flush()?;
@@ -277,7 +276,7 @@ impl<W: Write + Seek> Observer for Recorder<W> {
     }
 
     fn wants_poses(&self, t_ns: u64) -> bool {
-        self.tf_schedule().is_some_and(|tf| tf.due(t_ns))
+        self.tf.as_ref().is_some_and(|tf| tf.schedule.due(t_ns))
     }
 
     fn event(&mut self, t_ns: u64, level: Level, message: &str) -> Result<(), String> {
