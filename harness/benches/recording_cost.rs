@@ -1,8 +1,8 @@
 //! What recording costs the master, as the ratio of a recorded run's time
 //! to an unrecorded one's run just before it: on a shared VM whose speed
-//! drifts by a third from one second to the next, a pair of runs 30 ms
-//! apart sees the same machine, where criterion's separate groups of
-//! samples, seconds apart, may not. The UR16e on the Spong ODE plant, 3 s
+//! drifts by a third within a minute, a pair of runs 30 ms apart sees the
+//! same machine, where criterion's separate groups of samples, tens of
+//! seconds apart, may not. The UR16e on the Spong ODE plant, 3 s
 //! at 1 kHz, recorded into memory as `scenario run` records (on a thread
 //! of its own) and on the master's thread.
 //!

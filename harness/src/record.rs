@@ -104,8 +104,13 @@ impl Every {
         t_ns >= self.next_ns
     }
 
-    /// On to the next time, once a due tick has been served.
-    fn advance(&mut self) {
-        self.next_ns += self.interval_ns;
+    /// Whether the tick at `t_ns` is due; if it is, on to the next time
+    /// (the tick is served).
+    fn serve(&mut self, t_ns: u64) -> bool {
+        let due = self.due(t_ns);
+        if due {
+            self.next_ns += self.interval_ns;
+        }
+        due
     }
 }

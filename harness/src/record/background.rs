@@ -248,13 +248,7 @@ impl<W: Write + Seek + Send + 'static> Drop for BackgroundRecorder<W> {
 
 impl<W: Write + Seek + Send + 'static> Observer for BackgroundRecorder<W> {
     fn frame(&mut self, frame: &Frame) -> Result<(), String> {
-        let posed = self.tf.as_mut().is_some_and(|tf| {
-            let due = tf.due(frame.t_ns);
-            if due {
-                tf.advance();
-            }
-            due
-        });
+        let posed = self.tf.as_mut().is_some_and(|tf| tf.serve(frame.t_ns));
         self.batch.push(frame, posed);
         if self.batch.is_full() {
             return self.hand_over();

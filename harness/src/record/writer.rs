@@ -133,15 +133,14 @@ impl<W: Write + Seek> Recorder<W> {
         }
         let events = add_protobuf_channel::<Log, _>(&mut mcap, topics::EVENTS)?;
         let metrics = add_json_channel(&mut mcap, topics::METRICS, &schema::metrics())?;
-        let tf = tf_schedule(bodies)
-            .map(|schedule| {
-                Ok::<_, RecordError>(TfChannel {
-                    channel: add_protobuf_channel::<FrameTransforms, _>(&mut mcap, topics::TF)?,
-                    bodies: bodies.to_vec(),
-                    schedule,
-                })
-            })
-            .transpose()?;
+        let tf = match tf_schedule(bodies) {
+            Some(schedule) => Some(TfChannel {
+                channel: add_protobuf_channel::<FrameTransforms, _>(&mut mcap, topics::TF)?,
+                bodies: bodies.to_vec(),
+                schedule,
+            }),
+            None => None,
+        };
         let scene = (!bodies.is_empty())
             .then(|| add_protobuf_channel::<SceneUpdate, _>(&mut mcap, topics::SCENE))
             .transpose()?;
@@ -255,16 +254,15 @@ impl<W: Write + Seek> Recorder<W> {
             }
             self.write(self.frame_channels[k], frame.t_ns)?;
         }
-        let due = self.tf.as_mut().filter(|tf| tf.schedule.due(frame.t_ns));
-        if let Some(tf) = due {
-            tf.schedule.advance();
+        if let Some(tf) = &mut self.tf
+            && tf.schedule.serve(frame.t_ns)
+        {
             let transforms = scene::frame_transforms(frame.t_ns, &tf.bodies, frame.poses);
             let channel = tf.channel;
             self.write_protobuf(channel, frame.t_ns, &transforms)?;
         }
-        if self.flush.due(frame.t_ns) {
+        if self.flush.serve(frame.t_ns) {
             self.mcap.flush()?;
-            self.flush.advance();
         }
         Ok(())
     }
