@@ -10,7 +10,7 @@ With no FMU, the suite: two FMUs in temporary files (removed afterwards),
   - settle's own flexible-joint plant, exported with
     `PATH fmu export scenarios/pd_step_flexible_joint.toml`
     (input tau[0], outputs q[0], qd[0], theta[0], thetad[0]): a model whose
-    own RK46-NL step (about 0.14 µs) outweighs the native host's overhead;
+    own Rk84 step (0.14 µs when it took RK46-NL's six evaluations) outweighs the native host's overhead;
   - SpringDamperC, the hand-written C FMU of bench/c_fmu/ built by
     bench/build_c_fmu.py (input force, outputs x, v): a model that costs next
     to nothing, so what is measured is the host.

@@ -1,8 +1,9 @@
-//! The ODE flexible-joint arm (Spong's model, RK46-NL) of the UR16e preset:
-//! one substep, and one 1 ms step in the substeps its stiffness needs
-//! (ω_max·h ≤ 1.8, see `FlexibleJointArm::substeps`). Steps per second of the
-//! latter divided by 1000 is the real-time factor at 1 kHz. Each substep
-//! evaluates the rigid forward dynamics six times; `ur16e_dynamics` times
+//! The ODE flexible-joint arm (Spong's model, `models::ode::Rk84`) of the
+//! UR16e preset: one substep, and one 1 ms step in the substeps its
+//! stiffness needs (ω_max·h ≤ 3.6, see `FlexibleJointArm::substeps`; one for
+//! this arm). Steps per second of the latter divided by 1000 is the
+//! real-time factor at 1 kHz. Each substep evaluates the rigid forward
+//! dynamics eight times; `ur16e_dynamics` times
 //! one such evaluation on a reused `dynamics::Workspace` (what the plant
 //! does) and by the allocating free function.
 //!
@@ -40,7 +41,7 @@ fn arm(c: &mut Criterion) {
         .copied()
         .unwrap_or(0.0);
     eprintln!(
-        "UR16e ODE arm: ω_max = {omega_max:.0} rad/s, {substeps} RK46-NL substeps per 1 ms step \
+        "UR16e ODE arm: ω_max = {omega_max:.0} rad/s, {substeps} Rk84 substeps per 1 ms step \
          (ω_max h = {:.2})",
         omega_max * dt / substeps as f64
     );

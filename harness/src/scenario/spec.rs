@@ -122,9 +122,9 @@ impl Default for Timing {
 #[derive(Debug, Clone, Serialize)]
 #[serde(tag = "kind", rename_all = "snake_case")]
 pub enum PlantSpec {
-    /// One motor and one link on a torsional spring-damper, analytic (RK46-NL).
+    /// One motor and one link on a torsional spring-damper, analytic (Rk84).
     FlexibleJoint(FlexibleJointParams),
-    /// A serial arm with flexible joints, Spong's model, analytic (RK46-NL).
+    /// A serial arm with flexible joints, Spong's model, analytic (Rk84).
     FlexibleJointArm(ArmSpec),
     /// The same arm on rapier3d, optionally carrying a flexible payload.
     #[serde(rename = "rapier.flexible_joint_arm")]

@@ -4,7 +4,7 @@
 use serde::{Deserialize, Serialize};
 
 use super::{Gravity, InvalidParameter, Plant, PlantError, finite, non_negative, positive};
-use crate::ode::Rk46;
+use crate::ode::Rk84;
 use crate::port::{Layout, Port};
 
 /// Physical parameters of one flexible joint, as a scenario file names them.
@@ -65,7 +65,7 @@ impl Gravity for FlexibleJointParams {
 /// J θ̈ + K (θ − q) + D (θ̇ − q̇) = τ
 /// ```
 ///
-/// integrated by fixed-step RK46-NL ([`Rk46`]) over whatever step the master
+/// integrated by the fixed-step [`Rk84`] over whatever step the master
 /// asks for.
 /// Input `tau` (N·m); outputs `q`, `qd`, `theta`, `thetad`, and the
 /// transmitted torque `spring_torque` K(θ − q) + D(θ̇ − q̇).
@@ -74,7 +74,7 @@ pub struct FlexibleJoint {
     params: FlexibleJointParams,
     /// x = [q, q̇, θ, θ̇].
     state: [f64; 4],
-    integrator: Rk46,
+    integrator: Rk84,
     inputs: Layout,
     outputs: Layout,
 }
@@ -87,7 +87,7 @@ impl FlexibleJoint {
         Ok(FlexibleJoint {
             state: [a, 0.0, a, 0.0],
             params,
-            integrator: Rk46::new(4),
+            integrator: Rk84::new(4),
             inputs: Layout::new(vec![Port::new("tau", "N·m", 1, "motor torque")]),
             outputs: Layout::new(vec![
                 Port::new("q", "rad", 1, "link angle"),

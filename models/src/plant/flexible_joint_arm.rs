@@ -12,7 +12,7 @@ use crate::dynamics::{
     Frame, Workspace, gravity_torque, kinetic_energy, link_frames, mass_matrix, potential_energy,
     tool_jacobian, tool_point,
 };
-use crate::ode::Rk46;
+use crate::ode::Rk84;
 use crate::port::{Layout, Port};
 use crate::robot::Robot;
 
@@ -23,13 +23,12 @@ use crate::robot::Robot;
 pub const COULOMB_SMOOTHING_RAD_S: f64 = 1e-3;
 
 /// The default bound on ω_max·h, the highest natural frequency times the
-/// substep. [`Rk46`] is stable up to ω h ≈ 3.8; at ω h = 1.8 it damps that
-/// mode numerically by ζ ≈ 5·10⁻⁵ (a thousandth of a drive's 5 %) and
-/// shifts its frequency by −0.7 %, lower modes by far less (ζ ≈ 2·10⁻⁵ and
-/// −0.05 % at ω h = 1). Classical RK4 needs ω h ≤ 1 for the same frequency
-/// error and then damps the mode by ζ ≈ 0.6 %: 7.2 evaluations of the
-/// dynamics per 1.8 rad of the fastest phase against RK46-NL's 6.
-pub const DEFAULT_MAX_OMEGA_H: f64 = 1.8;
+/// substep: [`Rk84::ACCURATE_OMEGA_H`], the phase per step up to which the
+/// integrator was designed to keep an oscillation's frequency within 0.16 %
+/// and to damp it numerically by ζ ≤ 1.6·10⁻³, a thirtieth of a drive's
+/// 5 % (it stays stable to ω h = 4). The UR16e's 552 Hz wrist mode then
+/// takes one substep per 1 ms tick, eight evaluations of the dynamics.
+pub const DEFAULT_MAX_OMEGA_H: f64 = Rk84::ACCURATE_OMEGA_H;
 
 /// A serial arm with flexible joints, Spong's model (M. W. Spong, "Modeling
 /// and control of elastic joint robots", ASME JDSMC 1987), link angles q and
@@ -44,8 +43,8 @@ pub const DEFAULT_MAX_OMEGA_H: f64 = 1.8;
 /// ε = [`COULOMB_SMOOTHING_RAD_S`]. M, C and g come from
 /// [`crate::dynamics`]; q̈ by Cholesky of M.
 ///
-/// Each [`Plant::step`] of dt integrates by the low-dissipation RK46-NL
-/// ([`Rk46`]) in
+/// Each [`Plant::step`] of dt integrates by the eight-stage, fourth-order
+/// [`Rk84`] in
 /// [`FlexibleJointArm::substeps`] equal substeps, as many as keep
 /// ω_max·h ≤ [`DEFAULT_MAX_OMEGA_H`] (or the bound set with
 /// [`FlexibleJointArm::with_max_omega_h`]), ω_max the highest natural
@@ -71,7 +70,7 @@ pub struct FlexibleJointArm {
     tool_m: [f64; 3],
     omega_max_rad_s: f64,
     max_omega_h: f64,
-    integrator: Rk46,
+    integrator: Rk84,
     inputs: Layout,
     outputs: Layout,
     bodies: Vec<Body>,
@@ -130,7 +129,7 @@ impl FlexibleJointArm {
             tool_m: [0.0; 3],
             omega_max_rad_s: 0.0,
             max_omega_h: DEFAULT_MAX_OMEGA_H,
-            integrator: Rk46::new(4 * n),
+            integrator: Rk84::new(4 * n),
             inputs: Layout::new(vec![Port::new("tau", "N·m", n, "motor torque")]),
             outputs: Layout::new(vec![
                 Port::new("q", "rad", n, "link angle"),
@@ -169,16 +168,16 @@ impl FlexibleJointArm {
     }
 
     /// The same arm integrated with substeps of ω_max·h ≤ `max_omega_h`
-    /// (below the integrator's stability limit [`Rk46::STABLE_OMEGA_H`];
+    /// (below the integrator's stability limit [`Rk84::STABLE_OMEGA_H`];
     /// smaller is more accurate).
     ///
     /// # Panics
-    /// If `max_omega_h` is not in (0, [`Rk46::STABLE_OMEGA_H`]].
+    /// If `max_omega_h` is not in (0, [`Rk84::STABLE_OMEGA_H`]].
     pub fn with_max_omega_h(mut self, max_omega_h: f64) -> Self {
         assert!(
-            max_omega_h > 0.0 && max_omega_h <= Rk46::STABLE_OMEGA_H,
+            max_omega_h > 0.0 && max_omega_h <= Rk84::STABLE_OMEGA_H,
             "ω h = {max_omega_h} is outside the integrator's stable (0, {}]",
-            Rk46::STABLE_OMEGA_H
+            Rk84::STABLE_OMEGA_H
         );
         self.max_omega_h = max_omega_h;
         self
@@ -534,9 +533,9 @@ mod tests {
         // UR16e, no gravity, damping or friction, τ = 0, from link rates of
         // 0.5–1 rad/s and spring deflections holding 0.05 J per joint, for
         // 10 s. Steps of 1 ms in substeps with ω_max h ≤ 0.2 (18 substeps of
-        // 55.6 µs for ω_max ≈ 3.51·10³ rad/s at this pose): RK46-NL then
-        // loses 1 − |R(0.2i)|² ≈ 6·10⁻⁹ of the highest mode's energy per
-        // substep, 0.1 % of that mode's share over 10 s.
+        // 55.6 µs for ω_max ≈ 3.51·10³ rad/s at this pose): Rk84 then
+        // loses 1 − |R(0.2i)|² ≈ 3.5·10⁻⁸ of the highest mode's energy per
+        // substep, 0.6 % of that mode's share over 10 s.
         let robot = conservative(presets::ur16e());
         let mut rng = Lcg(17);
         let q = rng.vector(6, -2.0, 2.0);

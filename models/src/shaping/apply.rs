@@ -302,13 +302,13 @@ mod tests {
 
     /// Peak of |x| after the profile ends, x the deflection of a payload
     /// mode carried by a base that follows the profile:
-    /// ẍ + 2ζω₀ẋ + ω₀²x = −s̈(t) (RK46-NL, 0.1 ms, 3 s past the end).
+    /// ẍ + 2ζω₀ẋ + ω₀²x = −s̈(t) (Rk84, 0.1 ms, 3 s past the end).
     fn residual(p: &impl Profile) -> f64 {
         let m = mode();
         let (w, z) = (m.omega_rad_s, m.damping);
         let h = 1e-4;
         let mut x = [0.0, 0.0];
-        let mut integrator = crate::ode::Rk46::new(2);
+        let mut integrator = crate::ode::Rk84::new(2);
         let end = p.duration_s();
         let mut peak: f64 = 0.0;
         let mut t = 0.0;

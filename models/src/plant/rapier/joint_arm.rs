@@ -362,7 +362,7 @@ mod tests {
 
     #[test]
     fn one_flexible_joint_follows_the_analytic_plant_for_two_seconds() {
-        // Same torque pulse from rest into this plant and into the RK46-NL
+        // Same torque pulse from rest into this plant and into the Rk84
         // two-mass joint. The explicit spring is symplectic Euler: no
         // amplitude loss, phase error (ωh)²/24 per radian, and velocities
         // lagging half a step (error ≈ ωh/2 of their amplitude); at h =
@@ -576,7 +576,7 @@ mod tests {
     fn ur16e_agrees_with_the_ode_arm_of_the_same_spong_model() {
         // Two independent implementations of the same model — rapier's
         // reduced-coordinate multibody with symplectic Euler substeps, and
-        // the RNEA/CRBA dynamics of `crate::dynamics` with RK46-NL — from the
+        // the RNEA/CRBA dynamics of `crate::dynamics` with Rk84 — from the
         // same state (at rest, springs wound to hold gravity) under the same
         // torques: holding torque plus a sine on every joint, 1 ms zero-order
         // hold, each with the substeps it advises.

@@ -48,7 +48,7 @@
 //! damping, frequency error +(ωh)²/24, stable for ωh < 2) — FACTS.md.
 //!
 //! - Transmissions and the payload are **explicit**. The accuracy tests
-//!   compare against an undamped reference (the RK46-NL two-mass joint within
+//!   compare against an undamped reference (the Rk84 two-mass joint within
 //!   1 % over 2 s; energy within 0.5 % over 10 s): an implicit spring loses
 //!   amplitude as exp(−ω²h t/2) — 39 % in 2 s for the seed's joint (ω =
 //!   70.7 rad/s) even at h = 0.1 ms — where the explicit one loses none.
