@@ -17,9 +17,12 @@ It then prints the chosen method's amplitude loss and frequency shift on the
 undamped oscillator, and its stability bound on the imaginary axis.
 
 A design tool, not part of the tests (which check the method's properties in
-models/src/ode.rs). Needs numpy and scipy, which the project does not pin:
-  python3 -m venv /tmp/rk && /tmp/rk/bin/python -m pip install numpy scipy
+models/src/ode.rs). Needs numpy and scipy, pinned in
+bench/requirements-design.txt:
+  python3 -m venv /tmp/rk && /tmp/rk/bin/python -m pip install -r bench/requirements-design.txt
   /tmp/rk/bin/python bench/design_runge_kutta.py        # about 5 minutes
+With those versions it prints the coefficients of models/src/ode.rs digit
+for digit.
 """
 
 import cmath
