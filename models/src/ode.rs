@@ -25,9 +25,9 @@
 ///    amplitude (ζ ≤ 1.6·10⁻³) and shifts the frequency by at most 0.16 %.
 /// 2. The fifteen a_i, b_i solving the eight conditions for fourth order on
 ///    nonlinear f (Butcher's trees up to order four) and those four γ_k: of
-///    the solutions found, the one with all b_i positive, the stage times c_i
-///    increasing within [0, 1], and the smallest fifth-order error
-///    coefficients.
+///    the solutions found with every stage time c_i in [0, 1], the one with
+///    the smallest fifth-order error coefficients (its b_i are all positive
+///    and its c_i increase).
 ///
 /// RK46-NL needed two steps for the 3.47 rad a 1 ms tick turns the UR16e's
 /// 552 Hz wrist mode, twelve evaluations of f, and shifted that mode's
