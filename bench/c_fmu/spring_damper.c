@@ -26,6 +26,8 @@
  */
 
 #include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
 #include <string.h>
 
 #include "fmi2Functions.h"
@@ -144,6 +146,17 @@ static int parameters_valid(Instance *inst) {
     return 1;
 }
 
+/* Appends a line to the file $SPRING_DAMPER_INSTANTIATIONS names, if it is
+ * set: how a test counts the instances its host makes. */
+static void count_instantiation(void) {
+    const char *path = getenv("SPRING_DAMPER_INSTANTIATIONS");
+    FILE *file = path ? fopen(path, "a") : NULL;
+    if (file) {
+        fputs("instantiated\n", file);
+        fclose(file);
+    }
+}
+
 /* Logs that `function` is not supported and returns fmi2Error. */
 static fmi2Status unsupported(fmi2Component c, const char *function) {
     LOG_ERROR((Instance *)c, "%s is not supported by this FMU", function);
@@ -220,6 +233,7 @@ fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType,
     inst->mode = MODE_INSTANTIATED;
     inst->name = name;
     inst->functions = *functions;
+    count_instantiation();
     return inst;
 }
 

@@ -8,23 +8,23 @@ mod common;
 
 use std::io::Cursor;
 
-use common::{bundled, info, recorded, recorded_inline, unrecorded};
+use common::{built, bundled, info, recorded, recorded_inline, unrecorded};
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
-use harness::assemble;
+use harness::build;
 use harness::cosim::simulate;
 use harness::record::Recorder;
 
 fn master(c: &mut Criterion) {
     let scenario = bundled("pd_step_flexible_joint");
-    let ticks = assemble::clock(&scenario).duration_ns / assemble::clock(&scenario).step_ns + 1;
+    let ticks = build::clock(&scenario).duration_ns / build::clock(&scenario).step_ns + 1;
     let mut group = c.benchmark_group("master_3s_flexible_joint_pd");
     group.throughput(Throughput::Elements(ticks));
     group.sample_size(20);
     group.bench_function("no_recording", |b| b.iter(|| unrecorded(&scenario)));
     group.bench_function("recording_to_memory", |b| {
         b.iter(|| {
-            let mut run = assemble::run(&scenario);
-            let layouts = assemble::recorded_layouts(&run);
+            let mut run = built(&scenario);
+            let layouts = build::recorded_layouts(&run);
             let mut recorder =
                 Recorder::new(Cursor::new(Vec::new()), &layouts, &[], &info()).unwrap();
             let outcome = simulate(&mut run, &mut recorder);
@@ -38,8 +38,8 @@ fn master(c: &mut Criterion) {
     group.bench_function("recording_to_file", |b| {
         b.iter(|| {
             n += 1;
-            let mut run = assemble::run(&scenario);
-            let layouts = assemble::recorded_layouts(&run);
+            let mut run = built(&scenario);
+            let layouts = build::recorded_layouts(&run);
             let path = dir.path().join(format!("{n}.mcap"));
             let mut recorder = Recorder::create(&path, &layouts, &[], &info()).unwrap();
             let outcome = simulate(&mut run, &mut recorder);
@@ -63,7 +63,7 @@ fn six_axis(c: &mut Criterion) {
     group.sample_size(20);
     for name in ["pd_ur16e_joint_move", "rapier_ur16e_joint_move"] {
         let scenario = bundled(name);
-        let clock = assemble::clock(&scenario);
+        let clock = build::clock(&scenario);
         group.throughput(Throughput::Elements(clock.duration_ns / clock.step_ns + 1));
         group.bench_function(name, |b| b.iter(|| recorded(&scenario)));
         group.bench_function(format!("{name}/recording_inline"), |b| {

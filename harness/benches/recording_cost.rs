@@ -34,7 +34,7 @@ fn main() {
         .find_map(|a| a.parse::<usize>().ok())
         .unwrap_or(100);
     let scenario = bundled("pd_ur16e_joint_move");
-    let simulated_ms = harness::assemble::clock(&scenario).duration_ns as f64 / 1e6;
+    let simulated_ms = harness::build::clock(&scenario).duration_ns as f64 / 1e6;
     let mut unrecorded_ms = Vec::with_capacity(rounds);
     let mut background = Vec::with_capacity(rounds);
     let mut inline = Vec::with_capacity(rounds);

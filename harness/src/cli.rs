@@ -7,6 +7,7 @@
 //! | 2 | bad input: a scenario file, an argument, an unreadable recording |
 
 mod bless;
+mod check;
 mod compare;
 mod fmu;
 mod gate;
@@ -57,6 +58,9 @@ enum Command {
     /// Run scenarios, record each to a new MCAP file and print their scores
     /// (with no scenario named, every scenario in `scenarios/`).
     Run(run::Args),
+    /// Read, validate and build scenarios without running them (with no
+    /// scenario named, every scenario in `scenarios/`).
+    Check(check::Args),
     /// Rescore a recorded run from the MCAP file alone.
     Metrics(metrics::Args),
     /// List the scenarios in `scenarios/` with their descriptions.
@@ -104,6 +108,7 @@ pub fn main() -> ExitCode {
     };
     let exit = match cli.command {
         Command::Run(args) => run::run(args),
+        Command::Check(args) => check::run(args),
         Command::Metrics(args) => metrics::run(args),
         Command::List(args) => list::run(args),
         Command::Shaper(args) => shaper::run(args),
@@ -123,6 +128,19 @@ pub fn main() -> ExitCode {
 
 /// The folder of bundled scenarios, relative to the working directory.
 const SCENARIOS_DIR: &str = "scenarios";
+
+/// The scenario files of arguments `names`: each resolved
+/// ([`resolve_scenario`]), or with none named every file in `scenarios/`.
+fn scenario_files(names: &[String]) -> Result<Vec<PathBuf>, String> {
+    if !names.is_empty() {
+        return Ok(names.iter().map(|s| resolve_scenario(s)).collect());
+    }
+    match crate::scenario::discover(Path::new(SCENARIOS_DIR)) {
+        Ok(files) if !files.is_empty() => Ok(files),
+        Ok(_) => Err(format!("no scenario files (*.toml) in {SCENARIOS_DIR}/")),
+        Err(e) => Err(format!("cannot read {SCENARIOS_DIR}/: {e}")),
+    }
+}
 
 /// A scenario argument: a file if one exists at that path, else a name in
 /// `scenarios/` (with or without `.toml`).

@@ -28,7 +28,7 @@ pub mod worker;
 use std::path::{Path, PathBuf};
 use std::time::Duration;
 
-pub use mapping::check_spec;
+pub use mapping::fit;
 pub use plant::FmuPlant;
 
 use crate::scenario::FmuBackend;

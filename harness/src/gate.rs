@@ -170,11 +170,7 @@ pub struct Rerun {
 /// A scenario without `[gate]` is [`GateError::NotGated`] (and is not run);
 /// a run that fails is [`GateError::RunFailed`].
 pub fn rerun(file: &Path, runs_dir: &Path) -> Result<Rerun, GateError> {
-    let source = std::fs::read_to_string(file).map_err(|source| ScenarioError::Read {
-        file: file.to_path_buf(),
-        source,
-    })?;
-    let scenario = scenario::parse(file, &source)?;
+    let (scenario, source) = scenario::read(file)?;
     if scenario.gate.is_empty() {
         return Err(GateError::NotGated {
             file: file.to_path_buf(),

@@ -1,7 +1,7 @@
 //! # harness — what runs settle's models and judges them
 //!
 //! - [`scenario`]: the scenario file — schema, loading, validation, errors;
-//! - [`assemble`]: from a scenario to the components of a run;
+//! - [`build`]: from a checked scenario to a run, once (the one fallible build);
 //! - [`cosim`]: the co-simulation master (time, multi-rate, zero-order
 //!   hold, sensors, actuators);
 //! - [`record`]: MCAP writer and reader, message schemas;
@@ -15,7 +15,7 @@
 //! Arrows go one way: `harness → models`.
 #![warn(missing_docs)]
 
-pub mod assemble;
+pub mod build;
 pub mod cli;
 pub mod cosim;
 pub mod fmu;

@@ -1,9 +1,9 @@
-//! Running one scenario end to end: load, assemble, simulate, record, score.
+//! Running one scenario end to end: load, build, simulate, record, score.
 
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
-use crate::assemble;
+use crate::build::{Built, build, plan_summary};
 use crate::cosim::{Outcome, simulate};
 use crate::metrics::{Scores, score};
 use crate::record::{
@@ -11,6 +11,8 @@ use crate::record::{
 };
 use crate::scenario::{self, Scenario, ScenarioError};
 use crate::scoring::{ScoringPlan, TraceCollector};
+use models::planning::ArmPlan;
+use serde_json::Value;
 
 /// Name of the `scenario` metadata key holding the [`ScoringPlan`].
 pub const SCORING_KEY: &str = "scoring";
@@ -52,15 +54,19 @@ pub enum RunError {
 
 /// Loads the scenario at `path` and runs it.
 pub fn run_file(path: &Path, options: &RunOptions) -> Result<RunReport, RunError> {
-    let source = std::fs::read_to_string(path).map_err(|source| ScenarioError::Read {
-        file: path.to_path_buf(),
-        source,
-    })?;
-    let mut scenario = scenario::parse(path, &source)?;
+    let (mut scenario, source) = scenario::read(path)?;
     if let Some(seed) = options.seed {
         scenario.seed = seed;
     }
     run_scenario(&scenario, path, &source, options)
+}
+
+/// Loads the scenario at `path` and builds its run without running it:
+/// every problem a run of it would be refused for.
+pub fn check_file(path: &Path) -> Result<Scenario, ScenarioError> {
+    let (scenario, source) = scenario::read(path)?;
+    build(&scenario).map_err(|problems| scenario::locate(path, &source, problems))?;
+    Ok(scenario)
 }
 
 /// Runs a checked `scenario` read from `path` (text `source`), recording
@@ -71,10 +77,14 @@ pub fn run_scenario(
     source: &str,
     options: &RunOptions,
 ) -> Result<RunReport, RunError> {
-    let mut run = assemble::run(scenario);
-    let plan = ScoringPlan::of(scenario, &run);
+    let Built {
+        mut run,
+        scoring,
+        plan,
+    } = build(scenario).map_err(|problems| scenario::locate(path, source, problems))?;
+    let layouts = crate::build::recorded_layouts(&run);
     let info = RunInfo {
-        metadata: metadata(scenario, path, &plan),
+        metadata: metadata(scenario, plan.as_deref(), path, &scoring),
         source_path: path.to_path_buf(),
         source_text: source.to_string(),
     };
@@ -84,17 +94,17 @@ pub fn run_scenario(
         .unwrap_or_else(|| next_run_path(&options.runs_dir, &scenario.name));
     let recorder = BackgroundRecorder::start(
         create_file(&out)?,
-        assemble::recorded_layouts(&run),
+        layouts,
         run.plant.bodies().to_vec(),
         info,
     );
-    let mut observers = (recorder, TraceCollector::new(&plan));
+    let mut observers = (recorder, TraceCollector::new(&scoring));
     let outcome = simulate(&mut run, &mut observers);
     let (recorder, collector) = observers;
     let traces = collector.into_traces();
-    let scores = score(&traces, &plan.spec());
+    let scores = score(&traces, &scoring.spec());
     let end_ns = traces.t_s.last().map_or(0, |t| (t * 1e9).round() as u64);
-    recorder.finish(end_ns, &plan.message(&scores, &outcome), &outcome)?;
+    recorder.finish(end_ns, &scoring.message(&scores, &outcome), &outcome)?;
     Ok(RunReport {
         name: scenario.name.clone(),
         path: out,
@@ -118,20 +128,25 @@ pub fn rescore(recording: &Recording) -> Result<(ScoringPlan, Scores), ReadError
     Ok((plan, scores))
 }
 
-/// The `scenario` metadata record.
-fn metadata(scenario: &Scenario, path: &Path, plan: &ScoringPlan) -> BTreeMap<String, String> {
+/// The `scenario` metadata record: `resolved` is the scenario as read,
+/// with the summary of its plan at `reference.planned`.
+fn metadata(
+    scenario: &Scenario,
+    plan: Option<&ArmPlan>,
+    path: &Path,
+    scoring: &ScoringPlan,
+) -> BTreeMap<String, String> {
+    let mut resolved = serde_json::to_value(scenario).expect("scenarios serialize");
+    resolved["reference"]["planned"] = plan.map_or(Value::Null, |p| plan_summary(p.planned()));
     let entries = [
         ("name", scenario.name.clone()),
         ("description", scenario.description.clone()),
         ("seed", scenario.seed.to_string()),
         ("file", path.display().to_string()),
-        (
-            "resolved",
-            serde_json::to_string(scenario).expect("scenarios serialize"),
-        ),
+        ("resolved", resolved.to_string()),
         (
             SCORING_KEY,
-            serde_json::to_string(plan).expect("plans serialize"),
+            serde_json::to_string(scoring).expect("plans serialize"),
         ),
         ("settle_version", env!("CARGO_PKG_VERSION").to_string()),
         ("git_revision", git_revision()),

@@ -4,6 +4,9 @@
 //! controller, reference, timing, sensors, actuators, what is scored and
 //! the gate's tolerances. [`load`] reads and checks it; every problem is a
 //! [`Diagnostic`] naming the file, line, column, field and what is allowed.
+//! What needs a model, a network, an FMU or a plan to be found wrong is
+//! found when the run is built ([`crate::build`]) and located here
+//! ([`locate`]).
 
 mod diagnostic;
 mod load;
@@ -18,11 +21,17 @@ pub use validate::{Problem, plant_joints};
 
 /// Reads and checks the scenario file at `path`.
 pub fn load(path: &Path) -> Result<Scenario, ScenarioError> {
+    read(path).map(|(scenario, _)| scenario)
+}
+
+/// Reads and checks the scenario file at `path`; the scenario and its text
+/// (to locate what building it finds, and to record it).
+pub fn read(path: &Path) -> Result<(Scenario, String), ScenarioError> {
     let source = std::fs::read_to_string(path).map_err(|source| ScenarioError::Read {
         file: path.to_path_buf(),
         source,
     })?;
-    parse(path, &source)
+    Ok((parse(path, &source)?, source))
 }
 
 /// Parses and checks scenario `source`, read from `file` (named in errors).
@@ -45,15 +54,24 @@ fn located(file: &Path, source: &str, problems: Vec<Problem>) -> Result<(), Scen
     if problems.is_empty() {
         return Ok(());
     }
-    let doc = toml::de::DeTable::parse(source).expect("parsed once already");
+    Err(locate(file, source, problems))
+}
+
+/// `problems` of the scenario `source`, read from `file`, each at the line
+/// and column of its field.
+pub fn locate(file: &Path, source: &str, problems: Vec<Problem>) -> ScenarioError {
+    let doc = toml::de::DeTable::parse(source).ok();
     let diagnostics = problems
         .into_iter()
         .map(|p| {
-            let span = load::span_of(doc.get_ref(), &p.path).unwrap_or(0..0);
+            let span = doc
+                .as_ref()
+                .and_then(|doc| load::span_of(doc.get_ref(), &p.path))
+                .unwrap_or(0..0);
             Diagnostic::at(file, source, span, p.path, p.message, Some(p.allowed))
         })
         .collect();
-    Err(ScenarioError::Invalid(diagnostics))
+    ScenarioError::Invalid(diagnostics)
 }
 
 /// The scenario files (`*.toml`) directly in `dir`, sorted by name.

@@ -33,9 +33,10 @@ pub struct ScoringPlan {
 }
 
 impl ScoringPlan {
-    /// The plan of `scenario`, whose components are `run`.
-    pub fn of(scenario: &Scenario, run: &Run) -> Self {
-        let signal = SignalPath::parse(&scenario.score.signal).expect("checked when loaded");
+    /// The plan of `scenario`, whose components are `run`, scoring
+    /// `signal` (a recorded element); its motion would end at
+    /// `unshaped_end_s` without shaping.
+    pub fn of(scenario: &Scenario, run: &Run, signal: &SignalPath, unshaped_end_s: f64) -> Self {
         let target = scenario
             .score
             .target
@@ -63,7 +64,7 @@ impl ScoringPlan {
             motion_start_s: run.reference.start_s(),
             motion_end_s: run.reference.end_s(),
             settling_band: scenario.score.settling_band,
-            unshaped_end_s: crate::assemble::unshaped_end_s(&scenario.reference),
+            unshaped_end_s,
         }
     }
 

@@ -45,6 +45,12 @@ pub trait Plant: Send {
     }
     /// Writes the current world pose of each of [`Plant::bodies`], in order.
     fn poses(&self, _out: &mut [Pose]) {}
+    /// The substeps a communication step of `step_s` needs for the plant's
+    /// integration to be stable and accurate (one for a plant that chooses
+    /// its own integration steps).
+    fn substeps_for(&self, _step_s: f64) -> usize {
+        1
+    }
 }
 
 /// A rigid pose: where a body's frame is in the world frame.

@@ -321,6 +321,29 @@ fn a_c_fmu_gives_the_same_run_on_both_backends_and_settles_where_the_physics_say
 }
 
 #[test]
+fn a_run_instantiates_its_fmu_once_on_either_backend() {
+    let w = Workdir::new();
+    let fmu = spring_damper_c(&w);
+    for backend in ["native", "fmpy"] {
+        let count = w.path().join(format!("{backend}.instantiations"));
+        w.write(
+            &format!("{backend}.toml"),
+            &spring_scenario(&fmu, backend, 0.1, ""),
+        );
+        let toml = format!("{backend}.toml");
+        let out = format!("{backend}.mcap");
+        let output = w
+            .command(&["run", &toml, "--out", &out])
+            .env("SPRING_DAMPER_INSTANTIATIONS", &count)
+            .output()
+            .unwrap();
+        assert_exit(&output, 0);
+        let lines = std::fs::read_to_string(&count).unwrap();
+        assert_eq!(lines.lines().count(), 1, "{backend}: {lines:?}");
+    }
+}
+
+#[test]
 fn the_native_backend_shows_an_fmus_formatted_log_when_it_refuses_to_start() {
     let w = Workdir::new();
     let fmu = spring_damper_c(&w);

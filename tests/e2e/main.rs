@@ -8,6 +8,7 @@ mod control;
 mod failures;
 mod fmu;
 mod gate;
+mod mutations;
 mod planning;
 mod recording;
 mod report;

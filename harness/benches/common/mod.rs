@@ -5,7 +5,7 @@ use std::hint::black_box;
 use std::io::Cursor;
 use std::path::Path;
 
-use harness::assemble;
+use harness::build;
 use harness::cosim::{Frame, Level, Observer, Run, simulate};
 use harness::record::{BackgroundRecorder, Recorder, RunInfo};
 use harness::scenario::{self, Scenario};
@@ -29,6 +29,11 @@ pub fn bundled(name: &str) -> Scenario {
     scenario::load(&path).expect("the bundled scenario loads")
 }
 
+/// The run of `scenario`, built.
+pub fn built(scenario: &Scenario) -> Run {
+    build::build(scenario).expect("the bundled scenario builds").run
+}
+
 pub fn info() -> RunInfo {
     RunInfo {
         metadata: Default::default(),
@@ -40,7 +45,7 @@ pub fn info() -> RunInfo {
 /// A recorder of `run` into memory on the calling thread, with its 3D
 /// picture.
 fn recorder(run: &Run) -> Recorder<Cursor<Vec<u8>>> {
-    let layouts = assemble::recorded_layouts(run);
+    let layouts = build::recorded_layouts(run);
     Recorder::new(
         Cursor::new(Vec::new()),
         &layouts,
@@ -53,8 +58,8 @@ fn recorder(run: &Run) -> Recorder<Cursor<Vec<u8>>> {
 /// Runs `scenario` recording into memory on a thread of its own, as
 /// `scenario run` does; the file.
 pub fn recorded(scenario: &Scenario) -> Vec<u8> {
-    let mut run = assemble::run(scenario);
-    let layouts = assemble::recorded_layouts(&run);
+    let mut run = built(scenario);
+    let layouts = build::recorded_layouts(&run);
     let bodies = run.plant.bodies().to_vec();
     let sink = Cursor::new(Vec::new());
     let mut recorder = BackgroundRecorder::start(sink, layouts, bodies, info());
@@ -65,7 +70,7 @@ pub fn recorded(scenario: &Scenario) -> Vec<u8> {
 
 /// Runs `scenario` recording into memory on the master's thread; the file.
 pub fn recorded_inline(scenario: &Scenario) -> Vec<u8> {
-    let mut run = assemble::run(scenario);
+    let mut run = built(scenario);
     let mut recorder = recorder(&run);
     let outcome = simulate(&mut run, &mut recorder);
     let sink = recorder.finish(0, &serde_json::json!({}), &outcome);
@@ -74,5 +79,5 @@ pub fn recorded_inline(scenario: &Scenario) -> Vec<u8> {
 
 /// Runs `scenario` observed by nothing.
 pub fn unrecorded(scenario: &Scenario) {
-    simulate(&mut assemble::run(scenario), &mut Nothing);
+    simulate(&mut built(scenario), &mut Nothing);
 }

@@ -9,9 +9,8 @@
 
 use std::path::{Path, PathBuf};
 
-use super::{Exit, SCENARIOS_DIR, resolve_scenario};
+use super::{Exit, SCENARIOS_DIR, scenario_files};
 use crate::gate::{self, Checked, GateError, GateOptions, report};
-use crate::scenario;
 
 /// Which scenarios, and where runs and baselines go: shared by `gate` and
 /// `bless`.
@@ -30,14 +29,7 @@ pub struct Selection {
 impl Selection {
     /// The scenario files: those named, or every file in `scenarios/`.
     pub fn files(&self) -> Result<Vec<PathBuf>, String> {
-        if !self.scenarios.is_empty() {
-            return Ok(self.scenarios.iter().map(|s| resolve_scenario(s)).collect());
-        }
-        match scenario::discover(Path::new(SCENARIOS_DIR)) {
-            Ok(files) if !files.is_empty() => Ok(files),
-            Ok(_) => Err(format!("no scenario files (*.toml) in {SCENARIOS_DIR}/")),
-            Err(e) => Err(format!("cannot read {SCENARIOS_DIR}/: {e}")),
-        }
+        scenario_files(&self.scenarios)
     }
 
     /// Whether a result is for a scenario to report: with none named, the

@@ -3,8 +3,8 @@
 
 use super::table::{Table, number};
 use super::{Exit, resolve_scenario};
-use crate::assemble::plan_summary;
-use crate::scenario;
+use crate::build::{arm_plan, plan_summary};
+use crate::scenario::{self, ReferenceKind};
 
 /// Arguments of `scenario plan`.
 #[derive(Debug, clap::Args)]
@@ -23,19 +23,26 @@ pub struct Args {
 /// stopped), 2 for a bad file or a reference that is not planned.
 pub fn run(args: Args) -> Exit {
     let file = resolve_scenario(&args.scenario);
-    let scenario = match scenario::load(&file) {
-        Ok(scenario) => scenario,
+    let (scenario, source) = match scenario::read(&file) {
+        Ok(read) => read,
         Err(e) => {
             eprintln!("{e}");
             return Exit::BadInput;
         }
     };
-    let Some(plan) = &scenario.reference.planned else {
+    if scenario.reference.kind != ReferenceKind::Planned {
         eprintln!(
             "error: {}: the reference is not planned; allowed: [reference] kind = \"planned\" with a [plan] table",
             file.display()
         );
         return Exit::BadInput;
+    }
+    let plan = match arm_plan(&scenario) {
+        Ok(plan) => plan,
+        Err(problem) => {
+            eprintln!("{}", scenario::locate(&file, &source, vec![problem]));
+            return Exit::BadInput;
+        }
     };
     let planned = plan.planned();
     let report = &planned.solution.report;

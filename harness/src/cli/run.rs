@@ -1,14 +1,13 @@
 //! `scenario run [SCENARIO...] [--out FILE] [--seed N]`.
 
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 
 use super::{
-    Exit, SCENARIOS_DIR, resolve_scenario,
+    Exit, scenario_files,
     table::{Table, number},
 };
 use crate::cosim::Outcome;
 use crate::runner::{RunError, RunOptions, RunReport, run_file};
-use crate::scenario;
 use crate::scoring::scores_json;
 
 /// Arguments of `scenario run`.
@@ -44,20 +43,12 @@ const SHOWN: [&str; 6] = [
 /// Runs the scenarios one after the other; a bad file or a failed run does
 /// not stop the others. Exit code: the worst of them.
 pub fn run(args: Args) -> Exit {
-    let files: Vec<PathBuf> = if args.scenarios.is_empty() {
-        match scenario::discover(Path::new(SCENARIOS_DIR)) {
-            Ok(files) if !files.is_empty() => files,
-            Ok(_) => {
-                eprintln!("error: no scenario files (*.toml) in {SCENARIOS_DIR}/");
-                return Exit::BadInput;
-            }
-            Err(e) => {
-                eprintln!("error: cannot read {SCENARIOS_DIR}/: {e}");
-                return Exit::BadInput;
-            }
+    let files = match scenario_files(&args.scenarios) {
+        Ok(files) => files,
+        Err(message) => {
+            eprintln!("error: {message}");
+            return Exit::BadInput;
         }
-    } else {
-        args.scenarios.iter().map(|s| resolve_scenario(s)).collect()
     };
     if args.out.is_some() && files.len() > 1 {
         eprintln!(

@@ -17,7 +17,6 @@ use models::Plant;
 use sha2::{Digest, Sha256};
 use zip::write::SimpleFileOptions;
 
-use super::description::ModelDescription;
 use crate::scenario::{self, PlantSpec};
 use crate::xml::escape;
 
@@ -134,15 +133,10 @@ fn exportable_plant(path: &Path) -> Result<(String, PlantSpec), String> {
 fn described(path: &Path) -> Result<(String, String), String> {
     let (name, plant) = exportable_plant(path)?;
     let (resource, guid) = plant_resource(&plant)?;
-    let built = crate::assemble::plant(&plant, None);
+    let built = crate::build::model_plant(&plant, None).map_err(|p| {
+        format!("{}: `{}`: {}; allowed: {}", path.display(), p.path, p.message, p.allowed)
+    })?;
     Ok((model_description(&name, built.as_ref(), &guid), resource))
-}
-
-/// The model description of the FMU that [`export_scenario`] would make.
-pub fn description_of_scenario(path: &Path) -> Result<ModelDescription, String> {
-    let (description, _) = described(path)?;
-    ModelDescription::parse(&description)
-        .map_err(|e| format!("settle wrote an invalid model description: {e}"))
 }
 
 /// Exports the plant of the scenario at `scenario` as an FMU at `out`
@@ -323,7 +317,7 @@ fn unit_attribute(unit: &str) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::fmu::description::{Causality, VariableType};
+    use crate::fmu::description::{Causality, ModelDescription, VariableType};
 
     #[test]
     fn describes_every_port_element_with_consecutive_value_references() {

@@ -4,7 +4,9 @@
 //! that does not exist is reported with the closest names there are.
 
 use super::description::{Causality, ModelDescription, ScalarVariable, Variability, VariableType};
-use super::{Value, archive, export};
+use std::path::Path;
+
+use super::{Value, archive};
 use crate::scenario::{FmuBackend, FmuPlantSpec, Problem, StartValue};
 
 /// How many close matches an unknown name is reported with.
@@ -35,34 +37,18 @@ pub struct Mapping {
     pub values: Vec<(u32, Value)>,
 }
 
-/// The model description of the FMU `spec` names: read from its file, or
-/// made from the plant it exports.
+/// The mapping of `spec` on the FMU at `fmu` (the file `spec` names, or
+/// settle's export of the plant it names), with everything about the
+/// FMU's fit to its backend.
 ///
 /// # Errors
 ///
-/// When neither or both of `file` and `export` are given (as a problem at
-/// `plant.file`), or the FMU or the exported scenario is unusable.
-pub fn description_of(spec: &FmuPlantSpec) -> Result<ModelDescription, Problem> {
-    match (&spec.file, &spec.export) {
-        (Some(file), None) => archive::read_description(file)
-            .map_err(|e| problem("plant.file", e.to_string(), "an FMI 2.0 co-simulation FMU")),
-        (None, Some(scenario)) => export::description_of_scenario(scenario).map_err(|e| {
-            problem(
-                "plant.export",
-                e,
-                "a scenario file whose plant settle can export (not itself an FMU)",
-            )
-        }),
-        _ => Err(problem(
-            "plant.file",
-            "give exactly one of `file` and `export`",
-            "`file = \"X.fmu\"`, or `export = \"SCENARIO.toml\"` for that scenario's plant",
-        )),
-    }
-}
-
-/// Every problem with `spec` and the FMU it names.
-pub fn check_spec(spec: &FmuPlantSpec) -> Vec<Problem> {
+/// An FMU that cannot be read, a backend that cannot run it, and every
+/// name that does not exist or does not fit, as problems at their fields.
+pub fn fit(spec: &FmuPlantSpec, fmu: &Path) -> Result<Mapping, Vec<Problem>> {
+    let field = if spec.file.is_some() { "plant.file" } else { "plant.export" };
+    let description = archive::read_description(fmu)
+        .map_err(|e| vec![problem(field, e.to_string(), "an FMI 2.0 co-simulation FMU")])?;
     let mut problems = Vec::new();
     if spec.python.is_some() && spec.backend == FmuBackend::Native {
         problems.push(problem(
@@ -71,29 +57,28 @@ pub fn check_spec(spec: &FmuPlantSpec) -> Vec<Problem> {
             "`python` with backend = \"fmpy\" only",
         ));
     }
-    match description_of(spec) {
-        Ok(description) => {
-            if spec.backend == FmuBackend::Native && description.needs_python_host() {
-                problems.push(problem(
-                    "plant.backend",
-                    format!(
-                        "the FMU was made by {}, whose binary runs its model in the host's \
-                         Python; the native backend cannot run it",
-                        description
-                            .generation_tool
-                            .as_deref()
-                            .unwrap_or("PythonFMU")
-                    ),
-                    "backend = \"fmpy\" for this FMU",
-                ));
-            }
-            if let Err(found) = map(spec, &description) {
-                problems.extend(found);
-            }
-        }
-        Err(found) => problems.push(found),
+    if spec.backend == FmuBackend::Native && description.needs_python_host() {
+        problems.push(problem(
+            "plant.backend",
+            format!(
+                "the FMU was made by {}, whose binary runs its model in the host's \
+                 Python; the native backend cannot run it",
+                description
+                    .generation_tool
+                    .as_deref()
+                    .unwrap_or("PythonFMU")
+            ),
+            "backend = \"fmpy\" for this FMU",
+        ));
     }
-    problems
+    match map(spec, &description) {
+        Ok(mapping) if problems.is_empty() => Ok(mapping),
+        Ok(_) => Err(problems),
+        Err(found) => {
+            problems.extend(found);
+            Err(problems)
+        }
+    }
 }
 
 /// The mapping of `spec` on `description`.

@@ -1,12 +1,15 @@
 //! An FMU as a [`Plant`]: ports laid out from the scenario's mapping, each
 //! step one communication step of the backend.
 //!
-//! Starting an FMU can fail at run time (a worker that will not start, an
-//! FMU that refuses to initialize). The plant is then built anyway, with
-//! its ports, and its first step fails with the reason, so that the run is
-//! recorded and fails like any other instead of stopping the process.
+//! The FMU is read, mapped and started once, when the run is built. A
+//! mapping that does not fit is a problem of the scenario. Starting can also
+//! fail at run time (a worker that will not start, an FMU that refuses to
+//! initialize): the plant is then built anyway, with its ports, and its
+//! first step fails with the reason, so that the run is recorded and fails
+//! like any other instead of stopping the process.
 
-use std::collections::{BTreeMap, BTreeSet};
+use std::collections::BTreeSet;
+use std::path::PathBuf;
 use std::sync::Mutex;
 use std::time::Duration;
 
@@ -14,9 +17,9 @@ use models::Plant;
 use models::plant::PlantError;
 use models::port::{Layout, Port};
 
-use super::mapping::{Mapping, PortMap, description_of, map};
+use super::mapping::{PortMap, fit};
 use super::{Backend, Setup, export, start};
-use crate::scenario::FmuPlantSpec;
+use crate::scenario::{FmuPlantSpec, Problem};
 
 /// The instance name settle gives its FMUs.
 const INSTANCE: &str = "settle";
@@ -33,54 +36,17 @@ pub struct FmuPlant {
 }
 
 impl FmuPlant {
-    /// The plant of a checked `spec`, started; see the module docs for
-    /// what happens when starting fails. (The FMU was checked when the
-    /// scenario was loaded; should it have changed since, the run fails.)
-    pub fn start(spec: &FmuPlantSpec) -> Self {
-        let mapping = description_of(spec)
-            .map_err(|p| p.message)
-            .and_then(|description| map(spec, &description).map_err(describe));
-        let (inputs, outputs) = match &mapping {
-            Ok(m) => (m.inputs.clone(), m.outputs.clone()),
-            Err(_) => (unmapped(&spec.inputs), unmapped(&spec.outputs)),
-        };
-        let outputs = layout(&outputs, "FMU output");
-        let mut plant = FmuPlant {
-            inputs: layout(&inputs, "FMU input"),
-            values: vec![0.0; outputs.len()],
-            outputs,
-            backend: Err(String::new()),
-            t_s: 0.0,
-            _exported: None,
-        };
-        plant.backend = match mapping {
-            Ok(mapping) => plant.started(spec, &mapping),
-            Err(reason) => Err(format!("the FMU no longer fits the scenario: {reason}")),
-        };
-        plant
-    }
-
-    /// The backend of `spec`, with the initial outputs in `self.values`.
-    fn started(
-        &mut self,
-        spec: &FmuPlantSpec,
-        mapping: &Mapping,
-    ) -> Result<Box<dyn Backend>, String> {
-        let fmu = match (&spec.file, &spec.export) {
-            (Some(file), _) => file.clone(),
-            (None, Some(scenario)) => {
-                let dir = tempfile::Builder::new()
-                    .prefix("settle-export-")
-                    .tempdir()
-                    .map_err(|e| format!("cannot make a folder for the exported FMU: {e}"))?;
-                let fmu = dir.path().join("plant.fmu");
-                export::export_scenario(scenario, &fmu, export::Compression::Stored)
-                    .map_err(|e| format!("exporting the plant of {}: {e}", scenario.display()))?;
-                self._exported = Some(dir);
-                fmu
-            }
-            (None, None) => unreachable!("checked when loaded"),
-        };
+    /// The plant of `spec`, its FMU mapped and started; see the module
+    /// docs for what happens when starting fails.
+    ///
+    /// # Errors
+    ///
+    /// An FMU that cannot be had or read, or a mapping that does not fit
+    /// it, as problems at their fields.
+    pub fn start(spec: &FmuPlantSpec) -> Result<Self, Vec<Problem>> {
+        let (fmu, exported) = fmu_file(spec).map_err(|p| vec![p])?;
+        let mapping = fit(spec, &fmu)?;
+        let outputs = layout(&mapping.outputs, "FMU output");
         let setup = Setup {
             fmu,
             instance: INSTANCE.to_string(),
@@ -90,9 +56,47 @@ impl FmuPlant {
             outputs: flat(&mapping.outputs),
         };
         let timeout = Duration::from_secs_f64(spec.step_timeout_s);
-        let (backend, initial) = start(spec.backend, &setup, spec.python.as_deref(), timeout)?;
-        self.values = initial;
-        Ok(backend)
+        let (backend, values) = match start(spec.backend, &setup, spec.python.as_deref(), timeout) {
+            Ok((backend, initial)) => (Ok(backend), initial),
+            Err(reason) => (Err(reason), vec![0.0; outputs.len()]),
+        };
+        Ok(FmuPlant {
+            inputs: layout(&mapping.inputs, "FMU input"),
+            outputs,
+            backend,
+            values,
+            t_s: 0.0,
+            _exported: exported,
+        })
+    }
+}
+
+/// The FMU file of `spec`: its `file`, or settle's export of the plant of
+/// its `export` scenario into a temporary folder (returned, to be held for
+/// the run).
+fn fmu_file(spec: &FmuPlantSpec) -> Result<(PathBuf, Option<tempfile::TempDir>), Problem> {
+    let exported = |message: String| Problem {
+        path: "plant.export".into(),
+        message,
+        allowed: "a scenario file whose plant settle can export (not itself an FMU)".into(),
+    };
+    match (&spec.file, &spec.export) {
+        (Some(file), _) => Ok((file.clone(), None)),
+        (None, Some(scenario)) => {
+            let dir = tempfile::Builder::new()
+                .prefix("settle-export-")
+                .tempdir()
+                .map_err(|e| exported(format!("cannot make a folder for the exported FMU: {e}")))?;
+            let fmu = dir.path().join("plant.fmu");
+            export::export_scenario(scenario, &fmu, export::Compression::Stored)
+                .map_err(|e| exported(format!("exporting the plant of {}: {e}", scenario.display())))?;
+            Ok((fmu, Some(dir)))
+        }
+        (None, None) => Err(Problem {
+            path: "plant.file".into(),
+            message: "give exactly one of `file` and `export`".into(),
+            allowed: "`file = \"X.fmu\"`, or `export = \"SCENARIO.toml\"` for that scenario's plant".into(),
+        }),
     }
 }
 
@@ -136,27 +140,6 @@ fn layout(maps: &[PortMap], description: &'static str) -> Layout {
             })
             .collect(),
     )
-}
-
-/// The ports of a mapping table, without their variables.
-fn unmapped(table: &BTreeMap<String, Vec<String>>) -> Vec<PortMap> {
-    table
-        .iter()
-        .map(|(port, names)| PortMap {
-            port: port.clone(),
-            value_references: vec![0; names.len()],
-            unit: String::new(),
-        })
-        .collect()
-}
-
-/// Mapping problems as one line.
-fn describe(problems: Vec<crate::scenario::Problem>) -> String {
-    problems
-        .into_iter()
-        .map(|p| format!("{}: {}", p.path, p.message))
-        .collect::<Vec<_>>()
-        .join("; ")
 }
 
 /// All value references of `maps`, in port order.

@@ -301,12 +301,16 @@ mod tests {
 
     use super::*;
     use crate::cosim::{Run, simulate};
-    use crate::{assemble, scenario};
+    use crate::{build, scenario};
 
     fn bundled(name: &str) -> scenario::Scenario {
         let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
             .join(format!("../scenarios/{name}.toml"));
         scenario::load(&path).expect("the bundled scenario loads")
+    }
+
+    fn built(name: &str) -> Run {
+        build::build(&bundled(name)).expect("the bundled scenario builds").run
     }
 
     fn info() -> RunInfo {
@@ -324,8 +328,8 @@ mod tests {
         sink: W,
         background: bool,
     ) -> (Outcome, Result<W, RecordError>) {
-        let mut run = assemble::run(&bundled(name));
-        let layouts = assemble::recorded_layouts(&run);
+        let mut run = built(name);
+        let layouts = build::recorded_layouts(&run);
         let end = serde_json::json!({});
         if background {
             let bodies = run.plant.bodies().to_vec();
@@ -387,7 +391,7 @@ mod tests {
             inner: Cursor::new(Vec::new()),
             room,
         };
-        let layouts = assemble::recorded_layouts(&run);
+        let layouts = build::recorded_layouts(&run);
         let bodies = run.plant.bodies().to_vec();
         let mut recorder = BackgroundRecorder::start(sink, layouts, bodies, info());
         let outcome = simulate(&mut run, &mut recorder);
@@ -420,13 +424,13 @@ mod tests {
 
     #[test]
     fn a_failed_write_fails_the_run_and_finish_says_why() {
-        let run = assemble::run(&bundled("pd_ur16e_joint_move"));
+        let run = built("pd_ur16e_joint_move");
         // Room for the recording of no tick at all (header, schemas,
         // scene, summary), of which what the recorder writes when it is
         // made is the start: the first chunk of ticks — streamed out as
         // zstd fills a block, at the first flush (0.25 s) at the latest —
         // meets the full disk.
-        let layouts = assemble::recorded_layouts(&run);
+        let layouts = build::recorded_layouts(&run);
         let empty = Recorder::new(
             Cursor::new(Vec::new()),
             &layouts,
@@ -444,7 +448,7 @@ mod tests {
 
     #[test]
     fn a_recorder_that_cannot_be_made_fails_the_run_at_its_start() {
-        let run = assemble::run(&bundled("pd_ur16e_joint_move"));
+        let run = built("pd_ur16e_joint_move");
         let (outcome, error) = record_onto_filling_disk(run, 0);
         let t_s = failed_on_full_disk(&outcome, &error);
         assert!(t_s < told_within_s(), "{t_s}");

@@ -120,7 +120,7 @@ pub(super) fn parse(file: &Path, source: &str) -> Result<Scenario, ScenarioError
         *net = dir.join(&*net);
     }
     let common = Common::deserialize(toml::de::Deserializer::from(doc)).map_err(from_toml)?;
-    let mut scenario = Scenario {
+    Ok(Scenario {
         name: common.name,
         description: common.description,
         duration_s: common.duration_s,
@@ -136,9 +136,7 @@ pub(super) fn parse(file: &Path, source: &str) -> Result<Scenario, ScenarioError
         limits: common.limits,
         model_error: common.model_error,
         plan: common.plan,
-    };
-    scenario.reference.planned = scenario.arm_plan();
-    Ok(scenario)
+    })
 }
 
 /// Parses a document holding a `[plant]` table (read from `file`, for the

@@ -6,11 +6,9 @@
 //! parameters (see [`super::load`] for how they are read).
 
 use std::collections::BTreeMap;
-use std::sync::Arc;
-
-use models::planning::{ArmPlan, ArmTask};
+use models::planning::ArmTask;
 use models::plant::FlexibleJointParams;
-use serde::{Deserialize, Deserializer, Serialize, Serializer};
+use serde::{Deserialize, Deserializer, Serialize};
 
 /// A whole scenario: one file says everything about a run.
 #[derive(Debug, Clone, Serialize)]
@@ -45,23 +43,6 @@ pub struct Scenario {
     pub model_error: Option<ModelErrorSpec>,
     /// `[plan]`: the planning task of a `planned` reference (seed ch. 5).
     pub plan: Option<ArmTask>,
-}
-
-impl Scenario {
-    /// The plan of a `planned` reference — `[plan]` for the plant's arm
-    /// from `reference.from` to `reference.to` — when those make one (the
-    /// checks say why not); not yet solved.
-    pub fn arm_plan(&self) -> Option<Arc<ArmPlan>> {
-        let r = &self.reference;
-        let (ReferenceKind::Planned, Some(task), Some(arm), Some(from), Some(to)) =
-            (r.kind, &self.plan, self.plant.arm(), &r.from, &r.to)
-        else {
-            return None;
-        };
-        ArmPlan::new(task, &arm.robot(), arm.tool_m, from, to)
-            .ok()
-            .map(Arc::new)
-    }
 }
 
 /// Every section but the `kind`-chosen ones, read directly.
@@ -472,26 +453,30 @@ impl ModelErrorSpec {
     /// The plant's robot: `nominal` with these errors, the payload at
     /// `tool_m` in the last link frame.
     ///
-    /// # Panics
-    /// If a setting does not fit the robot's joints (checked when loaded).
+    /// # Errors
+    ///
+    /// A setting that does not fit the robot's joints, at its field.
     pub fn apply(
         &self,
         mut nominal: models::robot::Robot,
         tool_m: [f64; 3],
-    ) -> models::robot::Robot {
+    ) -> Result<models::robot::Robot, super::Problem> {
         let n = nominal.dof();
-        let values = |v: Option<&PerJoint>, default: f64| {
-            v.map_or(vec![default; n], |v| {
-                v.for_joints(n).expect("checked when loaded")
-            })
+        let values = |(name, v): (&str, Option<&PerJoint>), default: f64| {
+            v.map_or(Some(vec![default; n]), |v| v.for_joints(n))
+                .ok_or_else(|| super::Problem {
+                    path: format!("model_error.{name}"),
+                    message: format!("does not fit the robot's {n} joints"),
+                    allowed: format!("one number, or an array of {n}"),
+                })
         };
         let [stiffness, inertia, rotor, coulomb, viscous] = self.per_joint();
         let (stiffness, inertia, rotor) = (
-            values(stiffness.1, 1.0),
-            values(inertia.1, 1.0),
-            values(rotor.1, 1.0),
+            values(stiffness, 1.0)?,
+            values(inertia, 1.0)?,
+            values(rotor, 1.0)?,
         );
-        let (coulomb, viscous) = (values(coulomb.1, 0.0), values(viscous.1, 0.0));
+        let (coulomb, viscous) = (values(coulomb, 0.0)?, values(viscous, 0.0)?);
         for (i, joint) in nominal.joints.iter_mut().enumerate() {
             joint.drive.stiffness_nm_per_rad *= stiffness[i];
             joint.drive.motor_inertia_kgm2 *= rotor[i];
@@ -509,7 +494,7 @@ impl ModelErrorSpec {
         {
             last.link = last.link.with_point_mass(self.payload_kg, tool_m);
         }
-        nominal
+        Ok(nominal)
     }
 }
 
@@ -552,18 +537,6 @@ pub struct ReferenceSpec {
     pub jerk_fraction: Option<f64>,
     /// An input shaper applied to the motion (seed ch. 3–4).
     pub shaper: Option<ShaperSpec>,
-    /// `kind = "planned"`: the plan ([`Scenario::arm_plan`]), set when the
-    /// scenario is read and solved on first use; recorded as its summary
-    /// (`crate::assemble::plan_summary`), not read from the file.
-    #[serde(skip_deserializing, serialize_with = "plan_summary")]
-    pub planned: Option<Arc<ArmPlan>>,
-}
-
-/// A plan as the summary of its solution (solving it if need be).
-fn plan_summary<S: Serializer>(plan: &Option<Arc<ArmPlan>>, s: S) -> Result<S::Ok, S::Error> {
-    plan.as_ref()
-        .map(|p| crate::assemble::plan_summary(p.planned()))
-        .serialize(s)
 }
 
 /// `[reference.path]`: a straight line of the tool point, in the base frame.

@@ -8,7 +8,10 @@ use super::spec::{
     ShapingMethod, ShapingSpace,
 };
 use crate::metrics;
-use crate::record::SignalPath;
+
+/// The longest motion a reference may take (s): its profile's powers of
+/// the duration stay far from overflowing.
+const LONGEST_MOTION_S: f64 = 1e9;
 
 /// One value that is not allowed.
 #[derive(Debug, Clone, PartialEq)]
@@ -98,7 +101,10 @@ pub(super) fn check_plant_alone(plant: &PlantSpec) -> Vec<Problem> {
     c.0
 }
 
-/// Every problem with the values of `scenario`.
+/// Every problem with the values of `scenario` that is found without
+/// building it (types, ranges, units, which tables go together); what
+/// needs the model, the network, the FMU or the plan is found by
+/// [`crate::build::build`].
 pub fn check(scenario: &Scenario) -> Vec<Problem> {
     let mut c = Checks::default();
     check_timing(&mut c, scenario);
@@ -106,30 +112,11 @@ pub fn check(scenario: &Scenario) -> Vec<Problem> {
     let joints = plant_joints(&scenario.plant);
     check_controller(&mut c, &scenario.controller, joints);
     check_model_error(&mut c, scenario, joints);
-    if c.0.is_empty() {
-        check_controller_model(&mut c, scenario);
-    }
-    if c.0.is_empty() {
-        check_fmu_measurements(&mut c, scenario, joints);
-        check_rapier_substeps(&mut c, scenario);
-    }
     check_reference(&mut c, scenario, joints);
     check_plan_section(&mut c, scenario);
-    if c.0.is_empty() {
-        // A shaper is designed, a plan built, only for a reference that is
-        // otherwise valid.
-        check_shaper(&mut c, scenario);
-        check_plan(&mut c, scenario);
-    }
+    check_shaper(&mut c, scenario);
     check_sensors_and_actuators(&mut c, scenario, joints);
     check_score_settings(&mut c, scenario);
-    if c.0.is_empty() {
-        check_network(&mut c, scenario);
-    }
-    if c.0.is_empty() {
-        // The recorded topics exist only for a scenario that can be assembled.
-        check_score_paths(&mut c, scenario);
-    }
     c.0
 }
 
@@ -143,6 +130,16 @@ fn check_timing(c: &mut Checks, s: &Scenario) {
             format!("{} s is not a whole number of nanoseconds", t.step_s),
             "a whole number of nanoseconds ≥ 1 ns",
         );
+    }
+    if let Some(step_ns) = crate::cosim::whole_nanoseconds(t.step_s) {
+        let largest_s = (u64::MAX - step_ns) as f64 / 1e9;
+        if s.duration_s.is_finite() && s.duration_s > largest_s {
+            c.fail(
+                "duration_s",
+                format!("{} s has more ticks than the clock counts", s.duration_s),
+                format!("at most {largest_s:.4e} s at a step of {} s", t.step_s),
+            );
+        }
     }
     if s.duration_s.is_finite() && t.step_s > 0.0 && s.duration_s < t.step_s {
         c.fail(
@@ -176,123 +173,27 @@ fn check_plant(c: &mut Checks, plant: &PlantSpec) {
         if arm.initial_q_rad.len() != dof {
             let message = format!("{} angles for the {dof} joints of {:?}", arm.initial_q_rad.len(), arm.robot);
             c.fail("plant.initial_q_rad", message, format!("an array of {dof} angles (rad)"));
-            return;
+        }
+        if arm.tool_m.iter().any(|v| !v.is_finite()) {
+            c.fail("plant.tool_m", "not finite", "three finite numbers (m)");
         }
     }
-    let result = match plant {
-        PlantSpec::FlexibleJoint(p) => p.validate(),
-        PlantSpec::FlexibleJointArm(arm) => {
-            if arm.tool_m.iter().any(|v| !v.is_finite()) {
-                c.fail("plant.tool_m", "not finite", "three finite numbers (m)");
-            }
-            models::plant::FlexibleJointArm::new(&arm.robot(), &arm.initial_q_rad).map(|_| ())
+    if let PlantSpec::Fmu(fmu) = plant {
+        c.positive("plant.step_timeout_s", fmu.step_timeout_s);
+        if fmu.step_timeout_s > 0.0 && std::time::Duration::try_from_secs_f64(fmu.step_timeout_s).is_err() {
+            c.fail(
+                "plant.step_timeout_s",
+                format!("{} s is longer than a timeout can be", fmu.step_timeout_s),
+                format!("at most {:e} s", std::time::Duration::MAX.as_secs_f64()),
+            );
         }
-        PlantSpec::RapierFlexibleJointArm(arm) => arm.params().validate(),
-        PlantSpec::RapierFlexibleLinkArm(arm) => arm.validate(),
-        PlantSpec::Fmu(fmu) => {
-            c.positive("plant.step_timeout_s", fmu.step_timeout_s);
-            c.0.extend(crate::fmu::check_spec(fmu));
-            Ok(())
+        if fmu.file.is_some() == fmu.export.is_some() {
+            c.fail(
+                "plant.file",
+                "give exactly one of `file` and `export`",
+                "`file = \"X.fmu\"`, or `export = \"SCENARIO.toml\"` for that scenario's plant",
+            );
         }
-    };
-    if let Err(e) = result {
-        // The model names its initial angles `initial_q`; the file, `initial_q_rad`.
-        let field = if e.field == "initial_q" {
-            "initial_q_rad"
-        } else {
-            e.field
-        };
-        c.fail(
-            format!("plant.{field}"),
-            format!("{} is not allowed", e.value),
-            e.allowed.trim_start_matches("must be "),
-        );
-    }
-}
-
-/// An FMU plant maps every port the controller measures, one variable per
-/// joint.
-fn check_fmu_measurements(c: &mut Checks, s: &Scenario, joints: usize) {
-    let PlantSpec::Fmu(fmu) = &s.plant else {
-        return;
-    };
-    let controller = crate::assemble::controller(s);
-    for port in controller.required_measurements() {
-        match fmu.outputs.get(*port) {
-            Some(vars) if vars.len() == joints => {}
-            Some(vars) => c.fail(
-                format!("plant.outputs.{port}"),
-                format!("{} variables for {joints} joint(s)", vars.len()),
-                format!("one FMU output per joint ({joints})"),
-            ),
-            None => c.fail(
-                "plant.outputs",
-                format!("no `{port}`, which the controller measures"),
-                format!("`{port} = [\"<FMU output>\", …]`, one per joint"),
-            ),
-        }
-    }
-}
-
-/// What the controller needs of the plant: a model to compensate gravity with.
-fn check_controller_model(c: &mut Checks, s: &Scenario) {
-    match &s.controller {
-        ControllerSpec::Pd(pd) => {
-            if pd.gravity_compensation && crate::assemble::nominal_gravity(&s.plant).is_none() {
-                c.fail(
-                    "controller.gravity_compensation",
-                    "this plant has no rigid model to compensate gravity with",
-                    "false",
-                );
-            }
-        }
-        ControllerSpec::ComputedTorque(_)
-        | ControllerSpec::Backstepping(_)
-        | ControllerSpec::Neuroadaptive(_) => {
-            if s.plant.arm().is_none() {
-                c.fail(
-                    "controller.kind",
-                    "this plant has no arm model to invert",
-                    "an arm plant, e.g. plant kind = \"flexible_joint_arm\"",
-                );
-            }
-        }
-    }
-}
-
-/// A neuroadaptive controller's units: read from their file, or placed
-/// along the reference (so only once the reference is valid).
-fn check_network(c: &mut Checks, s: &Scenario) {
-    if let ControllerSpec::Neuroadaptive(_) = s.controller
-        && let Err(message) = crate::assemble::network(s)
-    {
-        c.fail(
-            "controller.network",
-            message,
-            "a network file of `scenario train` for this arm, or settings to place one along \
-             the reference",
-        );
-    }
-}
-
-/// The rapier plants' explicit springs are stable only for ω_max·h < 2 per
-/// substep: enough substeps for the stiffest.
-fn check_rapier_substeps(c: &mut Checks, s: &Scenario) {
-    use models::plant::rapier::{RapierFlexibleJointArm, RapierFlexibleLinkArm};
-    let substep = s.timing.step_s / f64::from(s.timing.plant_substeps.max(1));
-    let needed = match &s.plant {
-        PlantSpec::RapierFlexibleJointArm(arm) => RapierFlexibleJointArm::new(&arm.params()).ok().map(|p| p.substeps_for(s.timing.step_s)),
-        PlantSpec::RapierFlexibleLinkArm(arm) => RapierFlexibleLinkArm::new(arm).ok().map(|p| p.substeps_for(s.timing.step_s)),
-        _ => None,
-    };
-    if let Some(needed) = needed
-        && (s.timing.plant_substeps as usize) < needed
-    {
-        c.fail(
-            "timing.plant_substeps",
-            format!("{} substep(s) of {substep:.2e} s are too long for the plant's stiffest spring", s.timing.plant_substeps),
-            format!("at least {needed} substeps at this step (ω_max·h ≤ 1)"),
-        );
     }
 }
 
@@ -466,22 +367,6 @@ fn check_plan_section(c: &mut Checks, s: &Scenario) {
     }
 }
 
-/// The plan's own settings, for the plant's arm between `from` and `to`.
-fn check_plan(c: &mut Checks, s: &Scenario) {
-    let (Some(task), Some(arm), Some(from), Some(to)) =
-        (&s.plan, s.plant.arm(), &s.reference.from, &s.reference.to)
-    else {
-        return;
-    };
-    if let Err(e) = task.problem(&arm.robot(), arm.tool_m, from, to) {
-        let field = match e.field {
-            "from" | "to" => format!("reference.{}", e.field),
-            field => format!("plan.{field}"),
-        };
-        c.fail(field, e.message, e.allowed);
-    }
-}
-
 fn check_reference(c: &mut Checks, s: &Scenario, joints: usize) {
     let r = &s.reference;
     match (&r.path, &r.from, &r.to) {
@@ -510,20 +395,14 @@ fn check_reference(c: &mut Checks, s: &Scenario, joints: usize) {
                     );
                 }
             }
-            if s.plant.arm().is_some_and(|arm| path.start_m(&arm) == path.to_m) {
+            let starts_at_its_end = |arm: &super::spec::ArmSpec| {
+                arm.initial_q_rad.len() == arm.robot.robot().dof() && path.start_m(arm) == path.to_m
+            };
+            if s.plant.arm().is_some_and(|arm| starts_at_its_end(&arm)) {
                 c.fail(
                     "reference.path.to_m",
                     "the line has no length",
                     "a point other than where the line starts (from_m, or the tool at the initial angles)",
-                );
-            } else if c.0.is_empty()
-                && let Err(message) =
-                    crate::assemble::line(&s.plant, path, 0.0, Box::new(models::reference::Step))
-            {
-                c.fail(
-                    "reference.path",
-                    message,
-                    "a line the arm reaches all along, from its initial angles",
                 );
             }
         }
@@ -586,7 +465,12 @@ fn check_reference(c: &mut Checks, s: &Scenario, joints: usize) {
                 "missing field `duration_s`",
                 "duration_s = a number > 0 (s)",
             ),
-            Some(v) if setting == "duration_s" => c.positive(&path, v),
+            Some(v) if setting == "duration_s" => {
+                c.positive(&path, v);
+                if v.is_finite() && v > LONGEST_MOTION_S {
+                    c.fail(path, format!("{v} s is longer than a motion can be"), format!("at most {LONGEST_MOTION_S:e} s"));
+                }
+            }
             Some(v) if !(v > 0.0 && v <= 0.5) => {
                 c.fail(path, format!("{v} is not allowed"), "a number in (0, 0.5]")
             }
@@ -642,16 +526,6 @@ fn check_shaper(c: &mut Checks, s: &Scenario) {
             );
         }
     }
-    if !c.0.is_empty() {
-        return;
-    }
-    if let Err(message) = crate::assemble::shaped_profile(&s.reference) {
-        c.fail(
-            "reference.shaper",
-            message,
-            "a shaper that can be designed and applied to this motion",
-        );
-    }
 }
 
 fn check_sensors_and_actuators(c: &mut Checks, s: &Scenario, joints: usize) {
@@ -681,24 +555,6 @@ fn check_sensors_and_actuators(c: &mut Checks, s: &Scenario, joints: usize) {
             joints,
             Checks::positive,
         );
-    }
-}
-
-fn check_score_paths(c: &mut Checks, s: &Scenario) {
-    let topics = crate::assemble::recorded_ports(s);
-    let target = match &s.score.target {
-        Some(crate::scenario::Target::Signal(path)) => Some(path.clone()),
-        _ => None,
-    };
-    for (field, path) in [("signal", Some(s.score.signal.clone())), ("target", target)] {
-        let Some(path) = path else { continue };
-        if let Err(message) = SignalPath::parse(&path).and_then(|p| p.check(&topics)) {
-            c.fail(
-                format!("score.{field}"),
-                message,
-                "TOPIC.PORT[INDEX] of a recorded topic, e.g. \"/plant/state.q[0]\"",
-            );
-        }
     }
 }
 

@@ -128,7 +128,7 @@ impl Instance {
         if matches!(spec, PlantSpec::Fmu(_)) {
             return Err("an exported plant cannot itself be an FMU".into());
         }
-        let plant = harness::assemble::plant(&spec, None);
+        let plant = built(&spec)?;
         let vr = ValueReferences::of(plant.as_ref());
         let mut instance = Instance {
             inputs: vec![0.0; vr.inputs as usize],
@@ -175,13 +175,14 @@ impl Instance {
     }
 
     /// `fmi2Reset`: the plant as instantiated.
-    pub fn reset(&mut self) {
-        self.plant = harness::assemble::plant(&self.spec, None);
+    pub fn reset(&mut self) -> Result<(), String> {
+        self.plant = built(&self.spec)?;
         self.inputs.fill(0.0);
         self.plant.output(&mut self.outputs);
         self.internal_steps = 1;
         self.time_s = 0.0;
         self.mode = Mode::Instantiated;
+        Ok(())
     }
 
     /// `fmi2GetReal` of one value reference.
@@ -294,4 +295,10 @@ mod tests {
         }
         assert!(resources_dir("/tmp/x").is_err());
     }
+}
+
+/// The plant of `spec`, as instantiated.
+fn built(spec: &PlantSpec) -> Result<Box<dyn Plant>, String> {
+    harness::build::model_plant(spec, None)
+        .map_err(|p| format!("`{}`: {}; allowed: {}", p.path, p.message, p.allowed))
 }

@@ -204,10 +204,7 @@ pub unsafe extern "C" fn fmi2Terminate(c: fmi2Component) -> fmi2Status {
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn fmi2Reset(c: fmi2Component) -> fmi2Status {
     unsafe {
-        with(c, "fmi2Reset", |i| {
-            i.reset();
-            Ok(())
-        })
+        with(c, "fmi2Reset", Instance::reset)
     }
 }
 

@@ -344,15 +344,6 @@ macro_rules! arm_plant {
             pub fn holding_torque_nm(&self) -> &[f64] {
                 self.arm.holding_torque_nm()
             }
-
-            /// Plant substeps for a communication step of `step_s`: ωh ≤ 1
-            /// at [`Self::highest_mode_rad_s`], half the stability limit of
-            /// the symplectic Euler steps. That mode then runs 4.7 % fast
-            /// (2 asin(ωh/2)/h), modes at half its frequency ≈ 1 %
-            /// ((ωh)²/24); for 1 % at the highest mode take twice as many.
-            pub fn substeps_for(&self, step_s: f64) -> usize {
-                self.arm.substeps_for(step_s)
-            }
         }
 
         impl $crate::plant::Plant for $plant {
@@ -378,6 +369,15 @@ macro_rules! arm_plant {
 
             fn poses(&self, out: &mut [$crate::plant::Pose]) {
                 self.arm.poses(out)
+            }
+
+            /// ωh ≤ 1 at [`Self::highest_mode_rad_s`], half the stability
+            /// limit of the symplectic Euler steps. That mode then runs
+            /// 4.7 % fast (2 asin(ωh/2)/h), modes at half its frequency
+            /// ≈ 1 % ((ωh)²/24); for 1 % at the highest mode take twice as
+            /// many.
+            fn substeps_for(&self, step_s: f64) -> usize {
+                self.arm.substeps_for(step_s)
             }
         }
     };
