@@ -23,7 +23,7 @@ pub use svg::{Plot, Series, Style};
 
 use crate::xml::escape;
 
-use crate::cli::table::number;
+use crate::table::number;
 use crate::gate::merge::{PERCENTILES, Report, merge};
 use crate::gate::sweep::{CaseResult, ShardResults};
 use crate::record::{Recording, topics};

@@ -9,7 +9,7 @@ use serde::Serialize;
 use super::GateError;
 use super::direction::{Better, better};
 use super::sweep::{CaseResult, ShardResults};
-use crate::cli::table::{Table, number};
+use crate::table::{Table, number};
 use crate::metrics::Scores;
 
 /// The percentiles a [`ScoreDistribution`] gives, in percent.

@@ -11,7 +11,7 @@ use std::fmt;
 use serde_json::{Value, json};
 
 use super::{Checked, Comparison, ScoreCheck, TraceCheck, Verdict};
-use crate::cli::table::{Table, number};
+use crate::table::{Table, number};
 
 /// The columns of a comparison's table.
 pub const HEADER: [&str; 6] = ["score", "baseline", "now", "change", "tolerance", "verdict"];

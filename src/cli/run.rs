@@ -2,13 +2,11 @@
 
 use std::path::PathBuf;
 
-use super::{
-    Exit, scenario_files,
-    table::{Table, number},
-};
-use crate::cosim::Outcome;
-use crate::runner::{RunError, RunOptions, RunReport, run_file};
-use crate::scoring::scores_json;
+use super::{Exit, scenario_files};
+use harness::table::{Table, number};
+use harness::cosim::Outcome;
+use harness::runner::{RunError, RunOptions, RunReport, run_file};
+use harness::scoring::scores_json;
 
 /// Arguments of `scenario run`.
 #[derive(Debug, clap::Args)]

@@ -2,13 +2,11 @@
 
 use std::path::PathBuf;
 
-use super::{
-    Exit,
-    table::{Table, number},
-};
-use crate::record::Recording;
-use crate::runner::rescore;
-use crate::scoring::scores_json;
+use super::{Exit};
+use harness::table::{Table, number};
+use harness::record::Recording;
+use harness::runner::rescore;
+use harness::scoring::scores_json;
 
 /// Arguments of `scenario metrics`.
 #[derive(Debug, clap::Args)]

@@ -12,9 +12,9 @@ use std::path::{Path, PathBuf};
 use indicatif::{ProgressBar, ProgressStyle};
 
 use super::Exit;
-use crate::gate::GateError;
-use crate::gate::merge::Report;
-use crate::gate::sweep::{Shard, ShardResults, Sweep};
+use harness::gate::GateError;
+use harness::gate::merge::Report;
+use harness::gate::sweep::{Shard, ShardResults, Sweep};
 
 /// Arguments of `scenario sweep`.
 #[derive(Debug, clap::Args)]

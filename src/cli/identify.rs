@@ -7,7 +7,7 @@ use std::path::PathBuf;
 use models::shaping::identify::{free_vibration, free_vibration_modes};
 
 use super::Exit;
-use crate::record::{Recording, SignalPath};
+use harness::record::{Recording, SignalPath};
 
 /// Arguments of `scenario identify`.
 #[derive(Debug, clap::Args)]
@@ -79,7 +79,7 @@ fn identify(args: &Args) -> Result<serde_json::Value, String> {
     let path = SignalPath::parse(&args.signal)?;
     let recording = Recording::open(&args.run).map_err(|e| e.to_string())?;
     let (t, y) = recording.series(&path).map_err(|e| e.to_string())?;
-    let default_from = crate::runner::rescore(&recording)
+    let default_from = harness::runner::rescore(&recording)
         .map(|(plan, _)| plan.motion_end_s)
         .unwrap_or(0.0);
     let (from, to) = (

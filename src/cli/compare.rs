@@ -11,7 +11,7 @@
 use std::path::PathBuf;
 
 use super::Exit;
-use crate::gate::{Recorded, Verdict, compare, report};
+use harness::gate::{Recorded, Verdict, compare, report};
 
 /// Arguments of `scenario compare`.
 #[derive(Debug, clap::Args)]

@@ -9,7 +9,7 @@
 use std::path::{Path, PathBuf};
 
 use super::Exit;
-use crate::gate::merge::merge;
+use harness::gate::merge::merge;
 
 /// Arguments of `scenario merge`.
 #[derive(Debug, clap::Args)]

@@ -9,7 +9,7 @@
 use std::path::{Path, PathBuf};
 
 use super::Exit;
-use crate::report::{Input, write};
+use harness::report::{Input, write};
 
 /// Where reports go by default, relative to the working directory.
 const REPORTS_DIR: &str = "logs/reports";

@@ -1,10 +1,10 @@
 //! `scenario plan SCENARIO [--json]`: solve a scenario's planning problem
 //! alone (seed ch. 5), without simulating.
 
-use super::table::{Table, number};
+use harness::table::{Table, number};
 use super::{Exit, resolve_scenario};
-use crate::build::{arm_plan, plan_summary};
-use crate::scenario::{self, ReferenceKind};
+use harness::build::{arm_plan, plan_summary};
+use harness::scenario::{self, ReferenceKind};
 
 /// Arguments of `scenario plan`.
 #[derive(Debug, clap::Args)]

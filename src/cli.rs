@@ -20,7 +20,6 @@ mod report;
 mod run;
 mod shaper;
 mod sweep;
-pub(crate) mod table;
 mod train;
 
 use std::path::{Path, PathBuf};
@@ -135,7 +134,7 @@ fn scenario_files(names: &[String]) -> Result<Vec<PathBuf>, String> {
     if !names.is_empty() {
         return Ok(names.iter().map(|s| resolve_scenario(s)).collect());
     }
-    match crate::scenario::discover(Path::new(SCENARIOS_DIR)) {
+    match harness::scenario::discover(Path::new(SCENARIOS_DIR)) {
         Ok(files) if !files.is_empty() => Ok(files),
         Ok(_) => Err(format!("no scenario files (*.toml) in {SCENARIOS_DIR}/")),
         Err(e) => Err(format!("cannot read {SCENARIOS_DIR}/: {e}")),

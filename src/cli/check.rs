@@ -2,7 +2,7 @@
 //! without running them.
 
 use super::{Exit, scenario_files};
-use crate::runner::check_file;
+use harness::runner::check_file;
 
 /// Arguments of `scenario check`.
 #[derive(Debug, clap::Args)]

@@ -6,8 +6,8 @@ use std::path::PathBuf;
 use std::time::{Duration, Instant};
 
 use super::{Exit, resolve_scenario};
-use crate::fmu::{self, Setup, Value, archive, export};
-use crate::scenario::FmuBackend;
+use harness::fmu::{self, Setup, Value, archive, export};
+use harness::scenario::FmuBackend;
 
 /// Arguments of `scenario fmu`.
 #[derive(Debug, clap::Args)]

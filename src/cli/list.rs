@@ -2,8 +2,9 @@
 
 use std::path::Path;
 
-use super::{Exit, SCENARIOS_DIR, table::Table};
-use crate::scenario;
+use super::{Exit, SCENARIOS_DIR};
+use harness::table::Table;
+use harness::scenario;
 
 /// Arguments of `scenario list`.
 #[derive(Debug, clap::Args)]

@@ -8,7 +8,7 @@
 
 use super::Exit;
 use super::gate::Selection;
-use crate::gate::{self, Blessed, report};
+use harness::gate::{self, Blessed, report};
 
 /// Arguments of `scenario bless`.
 #[derive(Debug, clap::Args)]

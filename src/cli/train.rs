@@ -9,7 +9,7 @@ use models::control::{Placement, Trained, TrainingOptions, augmented_state, trai
 use models::reference::ReferenceSample;
 
 use super::Exit;
-use crate::record::{Recording, topics};
+use harness::record::{Recording, topics};
 
 /// Arguments of `scenario train`.
 #[derive(Debug, clap::Args)]

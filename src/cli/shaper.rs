@@ -4,8 +4,8 @@ use models::shaping::Mode;
 use models::shaping::apply::time_scales;
 
 use super::Exit;
-use super::table::{Table, number};
-use crate::scenario::{ShaperKind, ShaperSpec, ShapingMethod, ShapingSpace};
+use harness::table::{Table, number};
+use harness::scenario::{ShaperKind, ShaperSpec, ShapingMethod, ShapingSpace};
 
 /// Arguments of `scenario shaper`.
 #[derive(Debug, clap::Args)]

@@ -10,7 +10,7 @@
 use std::path::{Path, PathBuf};
 
 use super::{Exit, SCENARIOS_DIR, scenario_files};
-use crate::gate::{self, Checked, GateError, GateOptions, report};
+use harness::gate::{self, Checked, GateError, GateOptions, report};
 
 /// Which scenarios, and where runs and baselines go: shared by `gate` and
 /// `bless`.

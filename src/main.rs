@@ -1,0 +1,7 @@
+//! `scenario`: run, score and gate settle's scenarios (see [`cli`]).
+
+mod cli;
+
+fn main() -> std::process::ExitCode {
+    cli::main()
+}
