@@ -129,16 +129,21 @@ pub fn main() -> ExitCode {
 const SCENARIOS_DIR: &str = "scenarios";
 
 /// The scenario files of arguments `names`: each resolved
-/// ([`resolve_scenario`]), or with none named every file in `scenarios/`.
-fn scenario_files(names: &[String]) -> Result<Vec<PathBuf>, String> {
+/// ([`resolve_scenario`]), or with none named every file in `scenarios/`;
+/// when there are none, the error is printed and the exit code returned.
+fn scenario_files(names: &[String]) -> Result<Vec<PathBuf>, Exit> {
     if !names.is_empty() {
         return Ok(names.iter().map(|s| resolve_scenario(s)).collect());
     }
-    match harness::scenario::discover(Path::new(SCENARIOS_DIR)) {
+    let found = match harness::scenario::discover(Path::new(SCENARIOS_DIR)) {
         Ok(files) if !files.is_empty() => Ok(files),
         Ok(_) => Err(format!("no scenario files (*.toml) in {SCENARIOS_DIR}/")),
         Err(e) => Err(format!("cannot read {SCENARIOS_DIR}/: {e}")),
-    }
+    };
+    found.map_err(|message| {
+        eprintln!("error: {message}");
+        Exit::BadInput
+    })
 }
 
 /// A scenario argument: a file if one exists at that path, else a name in

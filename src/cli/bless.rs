@@ -21,10 +21,7 @@ pub struct Args {
 pub fn run(args: Args) -> Exit {
     let files = match args.selection.files() {
         Ok(files) => files,
-        Err(e) => {
-            eprintln!("error: {e}");
-            return Exit::BadInput;
-        }
+        Err(exit) => return exit,
     };
     let mut exit = Exit::Ok;
     let results = gate::bless_all(&files, &args.selection.options());

@@ -17,10 +17,7 @@ pub struct Args {
 pub fn run(args: Args) -> Exit {
     let files = match scenario_files(&args.scenarios) {
         Ok(files) => files,
-        Err(message) => {
-            eprintln!("error: {message}");
-            return Exit::BadInput;
-        }
+        Err(exit) => return exit,
     };
     let mut exit = Exit::Ok;
     for file in &files {

@@ -28,7 +28,7 @@ pub struct Selection {
 
 impl Selection {
     /// The scenario files: those named, or every file in `scenarios/`.
-    pub fn files(&self) -> Result<Vec<PathBuf>, String> {
+    pub fn files(&self) -> Result<Vec<PathBuf>, Exit> {
         scenario_files(&self.scenarios)
     }
 
@@ -69,10 +69,7 @@ pub struct Args {
 pub fn run(args: Args) -> Exit {
     let files = match args.selection.files() {
         Ok(files) => files,
-        Err(e) => {
-            eprintln!("error: {e}");
-            return Exit::BadInput;
-        }
+        Err(exit) => return exit,
     };
     let checked: Vec<Checked> = gate::check_all(&files, &args.selection.options())
         .into_iter()

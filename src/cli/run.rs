@@ -43,10 +43,7 @@ const SHOWN: [&str; 6] = [
 pub fn run(args: Args) -> Exit {
     let files = match scenario_files(&args.scenarios) {
         Ok(files) => files,
-        Err(message) => {
-            eprintln!("error: {message}");
-            return Exit::BadInput;
-        }
+        Err(exit) => return exit,
     };
     if args.out.is_some() && files.len() > 1 {
         eprintln!(
