@@ -17,7 +17,7 @@
 //!
 //! - **Scores** named in `[gate]`: pass when `|now − base| ≤ abs + rel·|base|`.
 //!   Beyond that, a score whose smaller magnitude is better
-//!   ([`direction::DIRECTIONS`]: settling times, overshoot, errors,
+//!   ([`crate::metrics::SCORES`]: settling times, overshoot, errors,
 //!   vibration, effort, delay, jerk) has *improved* if `|now| < |base|` — a
 //!   pass — and *regressed* otherwise; a score with no better direction
 //!   (`rise_time_s`, `peak`, `peak_time_s`) regresses on any change beyond
@@ -40,7 +40,6 @@
 
 mod baseline;
 mod compare;
-pub mod direction;
 mod json;
 pub mod merge;
 pub mod report;

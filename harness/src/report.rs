@@ -23,6 +23,7 @@ pub use svg::{Plot, Series, Style};
 
 use crate::xml::escape;
 
+use crate::metrics::SCORES;
 use crate::table::number;
 use crate::gate::merge::{PERCENTILES, Report, merge};
 use crate::gate::sweep::{CaseResult, ShardResults};
@@ -287,14 +288,17 @@ pub fn run_report(recording: &Recording, dir: &Path) -> Result<Written, ReportEr
         ));
     }
 
-    let mut table = String::from("<table>\n<tr><th>score</th><th>value</th><th>unit</th></tr>\n");
-    for (name, value, unit) in scores.named() {
+    let mut table = String::from(
+        "<table>\n<tr><th>score</th><th>value</th><th>unit</th><th>what it measures</th></tr>\n",
+    );
+    for (score, value) in SCORES.iter().zip(scores.values()) {
         let _ = writeln!(
             table,
-            "<tr><td>{}</td><td class=\"n\">{}</td><td>{}</td></tr>",
-            escape(name),
+            "<tr><td>{}</td><td class=\"n\">{}</td><td>{}</td><td>{}</td></tr>",
+            escape(score.name),
             number(value),
-            escape(unit)
+            escape(score.unit),
+            escape(score.meaning)
         );
     }
     table.push_str("</table>\n");

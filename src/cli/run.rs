@@ -6,6 +6,7 @@ use super::{Exit, scenario_files};
 use harness::table::{Table, number};
 use harness::cosim::Outcome;
 use harness::runner::{RunError, RunOptions, RunReport, run_file};
+use harness::metrics::SCORES;
 use harness::scoring::scores_json;
 
 /// Arguments of `scenario run`.
@@ -27,16 +28,6 @@ pub struct Args {
     #[arg(long, default_value = "logs/runs")]
     runs_dir: PathBuf,
 }
-
-/// The scores shown in the run table.
-const SHOWN: [&str; 6] = [
-    "settling_time_s",
-    "overshoot_pct",
-    "rise_time_s",
-    "tracking_error_rms",
-    "residual_vibration",
-    "peak_effort",
-];
 
 /// Runs the scenarios one after the other; a bad file or a failed run does
 /// not stop the others. Exit code: the worst of them.
@@ -64,8 +55,9 @@ pub fn run(args: Args) -> Exit {
         seed: args.seed,
         runs_dir: args.runs_dir,
     };
+    let shown: Vec<&str> = SCORES.iter().filter(|s| s.shown).map(|s| s.name).collect();
     let mut header = vec!["scenario", "outcome"];
-    header.extend(SHOWN);
+    header.extend(&shown);
     let mut table = Table::new(&header);
     let mut recordings = Vec::new();
     let mut exit = Exit::Ok;
@@ -85,7 +77,7 @@ pub fn run(args: Args) -> Exit {
                     println!("{}", report_json(&report));
                 }
                 let mut row = vec![report.name.clone(), outcome];
-                row.extend(SHOWN.iter().map(|s| {
+                row.extend(shown.iter().map(|s| {
                     named
                         .iter()
                         .find(|(n, _, _)| n == s)

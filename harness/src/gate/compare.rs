@@ -3,7 +3,7 @@
 
 use std::path::PathBuf;
 
-use super::direction::{Better, better};
+use crate::metrics::{Better, better};
 use super::snapshot::{Recorded, Snapshot};
 use super::trace::Deviation;
 use crate::scenario::Tolerance;

@@ -7,7 +7,7 @@ use std::path::Path;
 use serde::Serialize;
 
 use super::GateError;
-use super::direction::{Better, better};
+use crate::metrics::{Better, better};
 use super::sweep::{CaseResult, ShardResults};
 use crate::table::{Table, number};
 use crate::metrics::Scores;
