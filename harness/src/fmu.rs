@@ -19,7 +19,7 @@ mod affinity;
 pub mod archive;
 pub mod description;
 pub mod export;
-pub mod fmi2;
+pub use settle_plant::fmi2;
 pub mod mapping;
 pub mod native;
 pub mod plant;

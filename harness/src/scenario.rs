@@ -8,16 +8,14 @@
 //! found when the run is built ([`crate::build`]) and located here
 //! ([`locate`]).
 
-mod diagnostic;
 mod load;
 mod spec;
 mod validate;
 
 use std::path::{Path, PathBuf};
 
-pub use diagnostic::{Diagnostic, ScenarioError};
+pub use settle_plant::{Diagnostic, Problem, ScenarioError};
 pub use spec::*;
-pub use validate::{Problem, plant_joints};
 
 /// Reads and checks the scenario file at `path`.
 pub fn load(path: &Path) -> Result<Scenario, ScenarioError> {
@@ -44,7 +42,7 @@ pub fn parse(file: &Path, source: &str) -> Result<Scenario, ScenarioError> {
 /// Parses and checks a document whose `[plant]` table is all that is read
 /// (settle's exported FMUs carry their plant so).
 pub fn parse_plant(file: &Path, source: &str) -> Result<PlantSpec, ScenarioError> {
-    let plant = load::parse_plant(file, source)?;
+    let plant = settle_plant::parse_plant(file, source)?;
     located(file, source, validate::check_plant_alone(&plant))?;
     Ok(plant)
 }
@@ -66,7 +64,7 @@ pub fn locate(file: &Path, source: &str, problems: Vec<Problem>) -> ScenarioErro
         .map(|p| {
             let span = doc
                 .as_ref()
-                .and_then(|doc| load::span_of(doc.get_ref(), &p.path))
+                .and_then(|doc| settle_plant::located::span_of(doc.get_ref(), &p.path))
                 .unwrap_or(0..0);
             Diagnostic::at(file, source, span, p.path, p.message, Some(p.allowed))
         })

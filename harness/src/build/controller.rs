@@ -15,7 +15,6 @@ use models::{Controller, Reference, ReferenceSample};
 use super::{clock, problem};
 use crate::scenario::{
     BacksteppingSpec, ControllerSpec, NetworkSpec, PerJoint, PlantSpec, Problem, Scenario,
-    plant_joints,
 };
 
 /// The most samples of the reference the initial training stage takes.
@@ -28,7 +27,7 @@ pub(super) fn controller(
     outputs: &Layout,
     reference: &dyn Reference,
 ) -> Result<Box<dyn Controller>, Vec<Problem>> {
-    let joints = plant_joints(&scenario.plant);
+    let joints = scenario.plant.joints();
     let gains = |name: &str, value: &PerJoint| per_joint(&format!("controller.{name}"), value, joints);
     let controller: Box<dyn Controller> = match &scenario.controller {
         ControllerSpec::Pd(pd) => {

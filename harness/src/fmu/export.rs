@@ -18,6 +18,8 @@ use sha2::{Digest, Sha256};
 use zip::write::SimpleFileOptions;
 
 use crate::scenario::{self, PlantSpec};
+
+pub use settle_plant::export::{INTERNAL_STEPS, PLANT_RESOURCE, ValueReferences};
 use crate::xml::escape;
 
 /// The binary's file name as cargo builds it.
@@ -25,10 +27,6 @@ pub const LIBRARY_FILE: &str = "libsettle_fmu.so";
 /// The model identifier of every exported FMU (the binary is
 /// `binaries/linux64/settle_fmu.so`).
 pub const MODEL_IDENTIFIER: &str = "settle_fmu";
-/// Where in the FMU the plant is described.
-pub const PLANT_RESOURCE: &str = "plant.toml";
-/// The name of the one parameter: plant steps per communication step.
-pub const INTERNAL_STEPS: &str = "internal_steps";
 /// Overrides where the binary is looked for.
 pub const LIBRARY_ENV: &str = "SETTLE_FMU_LIBRARY";
 
@@ -39,32 +37,6 @@ pub enum Compression {
     Stored,
     /// Deflated: small, for FMUs to hand on.
     Deflated,
-}
-
-/// Value references of an exported plant: the inputs' elements from 0,
-/// then the outputs', then [`INTERNAL_STEPS`].
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub struct ValueReferences {
-    /// Number of input elements.
-    pub inputs: u32,
-    /// Number of output elements.
-    pub outputs: u32,
-}
-
-impl ValueReferences {
-    /// The layout of `plant`.
-    pub fn of(plant: &dyn Plant) -> Self {
-        let count = |n: usize| u32::try_from(n).expect("fewer than 2³² elements");
-        ValueReferences {
-            inputs: count(plant.inputs().len()),
-            outputs: count(plant.outputs().len()),
-        }
-    }
-
-    /// The value reference of [`INTERNAL_STEPS`].
-    pub fn internal_steps(self) -> u32 {
-        self.inputs + self.outputs
-    }
 }
 
 /// `resources/plant.toml`: what the binary builds its plant from.

@@ -3,6 +3,7 @@
 //! Each check yields a [`Problem`] naming the field by its dotted path; the
 //! loader turns the path back into a line and column.
 
+use super::Problem;
 use super::spec::{
     BacksteppingSpec, ControllerSpec, PerJoint, PlantSpec, ReferenceKind, Scenario, ShaperKind,
     ShapingMethod, ShapingSpace,
@@ -12,17 +13,6 @@ use crate::metrics;
 /// The longest motion a reference may take (s): its profile's powers of
 /// the duration stay far from overflowing.
 const LONGEST_MOTION_S: f64 = 1e9;
-
-/// One value that is not allowed.
-#[derive(Debug, Clone, PartialEq)]
-pub struct Problem {
-    /// Dotted path of the field.
-    pub path: String,
-    /// What is wrong.
-    pub message: String,
-    /// What is allowed.
-    pub allowed: String,
-}
 
 /// Collects problems.
 #[derive(Default)]
@@ -83,17 +73,6 @@ impl Checks {
     }
 }
 
-/// Number of joints of the plant.
-pub fn plant_joints(plant: &PlantSpec) -> usize {
-    match plant {
-        PlantSpec::FlexibleJoint(_) => 1,
-        PlantSpec::FlexibleJointArm(arm) => arm.robot.robot().dof(),
-        PlantSpec::RapierFlexibleJointArm(arm) => arm.robot.robot().dof(),
-        PlantSpec::RapierFlexibleLinkArm(arm) => arm.links.len(),
-        PlantSpec::Fmu(fmu) => fmu.inputs.values().map(Vec::len).sum(),
-    }
-}
-
 /// Every problem with the values of a `[plant]` read alone.
 pub(super) fn check_plant_alone(plant: &PlantSpec) -> Vec<Problem> {
     let mut c = Checks::default();
@@ -109,7 +88,7 @@ pub fn check(scenario: &Scenario) -> Vec<Problem> {
     let mut c = Checks::default();
     check_timing(&mut c, scenario);
     check_plant(&mut c, &scenario.plant);
-    let joints = plant_joints(&scenario.plant);
+    let joints = scenario.plant.joints();
     check_controller(&mut c, &scenario.controller, joints);
     check_model_error(&mut c, scenario, joints);
     check_reference(&mut c, scenario, joints);

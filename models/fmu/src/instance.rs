@@ -9,9 +9,9 @@
 use std::ffi::{CString, c_char};
 use std::path::{Path, PathBuf};
 
-use harness::fmu::export::{INTERNAL_STEPS, PLANT_RESOURCE, ValueReferences};
-use harness::fmu::fmi2::*;
-use harness::scenario::PlantSpec;
+use settle_plant::PlantSpec;
+use settle_plant::export::{INTERNAL_STEPS, PLANT_RESOURCE, ValueReferences};
+use settle_plant::fmi2::*;
 use models::Plant;
 
 /// Where an instance is in FMI 2.0's co-simulation state machine
@@ -124,7 +124,7 @@ impl Instance {
                  resources do not belong together"
             ));
         }
-        let spec = harness::scenario::parse_plant(&file, &text).map_err(|e| e.to_string())?;
+        let spec = settle_plant::parse_plant(&file, &text).map_err(|e| e.to_string())?;
         if matches!(spec, PlantSpec::Fmu(_)) {
             return Err("an exported plant cannot itself be an FMU".into());
         }
@@ -299,6 +299,6 @@ mod tests {
 
 /// The plant of `spec`, as instantiated.
 fn built(spec: &PlantSpec) -> Result<Box<dyn Plant>, String> {
-    harness::build::model_plant(spec, None)
+    spec.build(None)
         .map_err(|p| format!("`{}`: {}; allowed: {}", p.path, p.message, p.allowed))
 }

@@ -17,7 +17,7 @@ pub mod instance;
 use std::ffi::{CStr, c_char, c_int, c_void};
 use std::panic::{AssertUnwindSafe, catch_unwind};
 
-use harness::fmu::fmi2::*;
+use settle_plant::fmi2::*;
 use instance::{Instance, Logger};
 
 /// `fmi2FMUstate`.
