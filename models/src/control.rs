@@ -25,8 +25,33 @@ pub use pd::{GravityCompensation, Pd, PdGains};
 pub use rbf::{RbfError, RbfNetwork};
 pub use training::{Placement, Trained, TrainingError, TrainingOptions, TrainingReport, train};
 
-use crate::port::{Layout, Signals};
+use crate::port::{Layout, Port, Signals};
 use crate::reference::ReferenceSample;
+
+/// What a law reads and writes: the plant outputs it measures, the
+/// commands it writes and the internal signals it records.
+#[derive(Debug, Clone)]
+pub struct LawPorts {
+    /// The plant output ports the law reads (checked when a run is built).
+    pub measured: &'static [&'static str],
+    /// The command ports the law writes (`tau`, …).
+    pub command: Layout,
+    /// Internal signals worth recording (errors, virtual controls, weight
+    /// norms …), written on each update.
+    pub internal: Layout,
+}
+
+impl LawPorts {
+    /// The ports of a law for `n` joints that measures `measured`, commands
+    /// one motor torque `tau` per joint and records `internal`.
+    pub fn motor_torque(measured: &'static [&'static str], n: usize, internal: Vec<Port>) -> Self {
+        LawPorts {
+            measured,
+            command: Layout::new(vec![Port::new("tau", "N·m", n, "motor torque command")]),
+            internal: Layout::new(internal),
+        }
+    }
+}
 
 /// What a controller sees at one sample.
 #[derive(Debug, Clone, Copy)]
@@ -51,13 +76,8 @@ pub trait ControlLaw: Send {
 
     /// The state at the start of a run.
     fn initial_state(&self) -> Self::State;
-    /// The plant output ports the law reads (checked when a run is built).
-    fn required_measurements(&self) -> &'static [&'static str];
-    /// The command ports the law writes (`tau`, …).
-    fn command_layout(&self) -> &Layout;
-    /// Internal signals worth recording (errors, virtual controls, weight
-    /// norms …), written on each update.
-    fn internal_layout(&self) -> &Layout;
+    /// What the law measures, commands and records.
+    fn ports(&self) -> &LawPorts;
     /// One controller sample: advances `state` and writes the command and
     /// the internal signals.
     fn update(
@@ -108,15 +128,15 @@ impl<L: ControlLaw> Stateful<L> {
 
 impl<L: ControlLaw> Controller for Stateful<L> {
     fn required_measurements(&self) -> &'static [&'static str] {
-        self.law.required_measurements()
+        self.law.ports().measured
     }
 
     fn command_layout(&self) -> &Layout {
-        self.law.command_layout()
+        &self.law.ports().command
     }
 
     fn internal_layout(&self) -> &Layout {
-        self.law.internal_layout()
+        &self.law.ports().internal
     }
 
     fn update(

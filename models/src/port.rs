@@ -132,7 +132,7 @@ impl<'a> Signals<'a> {
     ///
     /// # Panics
     /// If there is no such port: components check the ports they need when
-    /// they are put together (see [`crate::ControlLaw::required_measurements`]).
+    /// they are put together (see [`crate::control::LawPorts::measured`]).
     pub fn get(&self, name: &str) -> &'a [f64] {
         match self.layout.range(name) {
             Some(range) => &self.values[range],

@@ -1,7 +1,7 @@
 //! The master's step order, checked with components that show it.
 
 use models::ControlInput;
-use models::control::{ControlError, ControlLaw, Stateful};
+use models::control::{ControlError, ControlLaw, LawPorts, Stateful};
 use models::plant::PlantError;
 use models::reference::{RestToRest, Step};
 
@@ -41,21 +41,15 @@ impl Plant for Integrator {
 }
 
 /// Commands the number of its own samples so far: 1, 2, 3, …
-struct Counter(Layout, Layout);
+struct Counter(LawPorts);
 
 impl ControlLaw for Counter {
     type State = f64;
     fn initial_state(&self) -> f64 {
         0.0
     }
-    fn required_measurements(&self) -> &'static [&'static str] {
-        &["q"]
-    }
-    fn command_layout(&self) -> &Layout {
+    fn ports(&self) -> &LawPorts {
         &self.0
-    }
-    fn internal_layout(&self) -> &Layout {
-        &self.1
     }
     fn update(
         &self,
@@ -100,10 +94,11 @@ fn integrator_run(clock: Clock, max_abs_output: f64) -> Run {
     Run {
         clock,
         plant: Box::new(Integrator::new()),
-        controller: Box::new(Stateful::new(Counter(
-            Layout::new(vec![Port::new("tau", "N·m", 1, "")]),
-            Layout::new(vec![Port::new("t", "s", 1, "")]),
-        ))),
+        controller: Box::new(Stateful::new(Counter(LawPorts::motor_torque(
+            &["q"],
+            1,
+            vec![Port::new("t", "s", 1, "")],
+        )))),
         reference: Box::new(RestToRest::new(vec![0.0], vec![1.0], 0.002, Step)),
         sensors: Sensors::new(vec![SensorChannel::default()], 0),
         actuators: Actuators::new(vec![ActuatorChannel::default()], vec!["tau[0]".into()]),

@@ -6,9 +6,9 @@ use num_dual::{Dual2_64, Dual64};
 use serde::{Deserialize, Serialize};
 
 use super::friction::rotor_friction;
-use super::{ControlError, ControlInput, ControlLaw};
+use super::{ControlError, ControlInput, ControlLaw, LawPorts};
 use crate::dynamics::Workspace;
-use crate::port::{Layout, Port};
+use crate::port::Port;
 use crate::robot::Robot;
 
 /// Backstepping gains per joint.
@@ -85,8 +85,7 @@ pub struct Backstepping {
     damping: Vec<f64>,
     rotor_inertia: Vec<f64>,
     gains: BacksteppingGains,
-    command: Layout,
-    internal: Layout,
+    ports: LawPorts,
 }
 
 /// The state of a [`Backstepping`] law: the last command, and buffers.
@@ -102,6 +101,9 @@ pub struct BacksteppingState {
     dual_dynamics: Workspace<Dual64>,
     dual2_dynamics: Workspace<Dual2_64>,
 }
+
+/// The plant outputs a backstepping law measures.
+pub(super) const MEASURED: &[&str] = &["q", "qd", "theta", "thetad"];
 
 /// The ports of a backstepping law's internal signals, `n` joints each.
 pub(super) fn internal_ports(n: usize) -> Vec<Port> {
@@ -139,8 +141,7 @@ impl Backstepping {
             stiffness: drive(|d| d.stiffness_nm_per_rad),
             damping: drive(|d| d.damping_nms_per_rad),
             rotor_inertia: drive(|d| d.motor_inertia_kgm2),
-            command: Layout::new(vec![Port::new("tau", "N·m", n, "motor torque command")]),
-            internal: Layout::new(internal_ports(n)),
+            ports: LawPorts::motor_torque(MEASURED, n, internal_ports(n)),
             model,
             gains,
         }
@@ -312,16 +313,8 @@ impl ControlLaw for Backstepping {
         }
     }
 
-    fn required_measurements(&self) -> &'static [&'static str] {
-        &["q", "qd", "theta", "thetad"]
-    }
-
-    fn command_layout(&self) -> &Layout {
-        &self.command
-    }
-
-    fn internal_layout(&self) -> &Layout {
-        &self.internal
+    fn ports(&self) -> &LawPorts {
+        &self.ports
     }
 
     fn update(
@@ -428,7 +421,7 @@ mod tests {
         let q0 = vec![0.0, 0.0];
         let mut plant = FlexibleJointArm::new(&robot, &q0).unwrap();
         let law = Backstepping::new(robot.clone(), gains.clone());
-        let layout = law.internal_layout().clone();
+        let layout = law.ports().internal.clone();
         let mut controller = Stateful::new(law);
         let reference = RestToRest::new(q0, vec![0.8, -0.6], 0.2, Quintic::new(1.5));
         let dt = 1e-3;

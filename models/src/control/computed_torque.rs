@@ -3,9 +3,9 @@
 use serde::{Deserialize, Serialize};
 
 use super::friction::rotor_friction;
-use super::{ControlError, ControlInput, ControlLaw};
+use super::{ControlError, ControlInput, ControlLaw, LawPorts};
 use crate::dynamics::Workspace;
-use crate::port::{Layout, Port};
+use crate::port::Port;
 use crate::robot::Robot;
 
 /// Computed-torque gains per joint: the error dynamics
@@ -39,8 +39,7 @@ pub struct ComputedTorqueGains {
 pub struct ComputedTorque {
     model: Robot,
     gains: ComputedTorqueGains,
-    command: Layout,
-    internal: Layout,
+    ports: LawPorts,
 }
 
 impl ComputedTorque {
@@ -58,11 +57,14 @@ impl ComputedTorque {
         ComputedTorque {
             model,
             gains,
-            command: Layout::new(vec![Port::new("tau", "N·m", n, "motor torque command")]),
-            internal: Layout::new(vec![
-                Port::new("error", "rad", n, "link tracking error q_d − q"),
-                Port::new("motor_error", "rad", n, "motor-side error q_d − θ"),
-            ]),
+            ports: LawPorts::motor_torque(
+                &["q", "theta", "thetad"],
+                n,
+                vec![
+                    Port::new("error", "rad", n, "link tracking error q_d − q"),
+                    Port::new("motor_error", "rad", n, "motor-side error q_d − θ"),
+                ],
+            ),
         }
     }
 }
@@ -76,16 +78,8 @@ impl ControlLaw for ComputedTorque {
         Workspace::new(&self.model)
     }
 
-    fn required_measurements(&self) -> &'static [&'static str] {
-        &["q", "theta", "thetad"]
-    }
-
-    fn command_layout(&self) -> &Layout {
-        &self.command
-    }
-
-    fn internal_layout(&self) -> &Layout {
-        &self.internal
+    fn ports(&self) -> &LawPorts {
+        &self.ports
     }
 
     fn update(
@@ -148,7 +142,7 @@ mod tests {
             },
         );
         let mut controller = Stateful::new(law);
-        let layout = Layout::new(vec![
+        let layout = crate::port::Layout::new(vec![
             Port::new("q", "rad", 2, ""),
             Port::new("theta", "rad", 2, ""),
             Port::new("thetad", "rad/s", 2, ""),

@@ -1,11 +1,11 @@
 //! Neuroadaptive backstepping (seed ch. 2, eq. 2.7–2.10): the backstepping
 //! law with RBF auxiliary models learned online.
 
-use super::backstepping::{Backstepping, BacksteppingState, internal_ports};
+use super::backstepping::{Backstepping, BacksteppingState, MEASURED, internal_ports};
 use super::rbf::RbfNetwork;
-use super::{ControlError, ControlInput, ControlLaw};
+use super::{ControlError, ControlInput, ControlLaw, LawPorts};
 use crate::dynamics::inverse_dynamics;
-use crate::port::{Layout, Port};
+use crate::port::Port;
 use crate::reference::ReferenceSample;
 use crate::robot::Robot;
 
@@ -109,7 +109,7 @@ pub struct Neuroadaptive {
     base: Backstepping,
     network: RbfNetwork,
     gains: AdaptationGains,
-    internal: Layout,
+    ports: LawPorts,
 }
 
 /// The state of a [`Neuroadaptive`] law.
@@ -230,7 +230,7 @@ impl Neuroadaptive {
             base,
             network,
             gains,
-            internal: Layout::new(ports),
+            ports: LawPorts::motor_torque(MEASURED, n, ports),
         }
     }
 }
@@ -280,16 +280,8 @@ impl ControlLaw for Neuroadaptive {
         }
     }
 
-    fn required_measurements(&self) -> &'static [&'static str] {
-        self.base.required_measurements()
-    }
-
-    fn command_layout(&self) -> &Layout {
-        self.base.command_layout()
-    }
-
-    fn internal_layout(&self) -> &Layout {
-        &self.internal
+    fn ports(&self) -> &LawPorts {
+        &self.ports
     }
 
     fn update(
@@ -333,7 +325,7 @@ impl ControlLaw for Neuroadaptive {
         let filtered = [&state.filtered[..], &state.filtered_rate, &accel];
         self.base
             .step(&mut state.base, input, (filtered, h_nn), command, base)?;
-        let layout = self.base.internal_layout();
+        let layout = &self.base.ports().internal;
         let (r, s) = (
             &base[layout.range("r").expect("a backstepping port")],
             &base[layout.range("s").expect("a backstepping port")],
@@ -499,7 +491,7 @@ mod tests {
         // 1.7·10⁻² (when this was written).
         let reference = sine();
         let (base, neuroadaptive) = planar(&reference, std::f64::consts::PI, 5.0);
-        let layout = neuroadaptive.internal_layout().clone();
+        let layout = neuroadaptive.ports().internal.clone();
         let start = || FlexibleJointArm::new(&mismatched(), &[0.3, -0.3]).unwrap();
         let mut controller = Stateful::new(neuroadaptive);
         let nn = simulate(&mut start(), &mut controller, &reference, 60.0, 1e-3);

@@ -4,9 +4,9 @@ use std::sync::Arc;
 
 use serde::{Deserialize, Serialize};
 
-use super::{ControlError, ControlInput, ControlLaw};
+use super::{ControlError, ControlInput, ControlLaw, LawPorts};
 use crate::plant::Gravity;
-use crate::port::{Layout, Port};
+use crate::port::Port;
 
 /// PD gains per joint.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -54,8 +54,7 @@ impl std::fmt::Debug for GravityCompensation {
 pub struct Pd {
     gains: PdGains,
     gravity: Option<GravityCompensation>,
-    command: Layout,
-    internal: Layout,
+    ports: LawPorts,
 }
 
 impl Pd {
@@ -73,11 +72,14 @@ impl Pd {
         Pd {
             gains,
             gravity,
-            command: Layout::new(vec![Port::new("tau", "N·m", n, "motor torque command")]),
-            internal: Layout::new(vec![
-                Port::new("theta_d", "rad", n, "motor-angle set point"),
-                Port::new("error", "rad", n, "link tracking error q_d − q"),
-            ]),
+            ports: LawPorts::motor_torque(
+                &["q", "theta", "thetad"],
+                n,
+                vec![
+                    Port::new("theta_d", "rad", n, "motor-angle set point"),
+                    Port::new("error", "rad", n, "link tracking error q_d − q"),
+                ],
+            ),
         }
     }
 }
@@ -88,16 +90,8 @@ impl ControlLaw for Pd {
 
     fn initial_state(&self) {}
 
-    fn required_measurements(&self) -> &'static [&'static str] {
-        &["q", "theta", "thetad"]
-    }
-
-    fn command_layout(&self) -> &Layout {
-        &self.command
-    }
-
-    fn internal_layout(&self) -> &Layout {
-        &self.internal
+    fn ports(&self) -> &LawPorts {
+        &self.ports
     }
 
     fn update(
