@@ -7,11 +7,17 @@ use super::Exit;
 use harness::table::{Table, number};
 use harness::scenario::{ShaperKind, ShaperSpec, ShapingMethod, ShapingSpace};
 
+/// A shaper kind by the name a scenario file gives it.
+fn parse_kind(name: &str) -> Result<ShaperKind, String> {
+    serde_json::from_value(serde_json::Value::String(name.to_string())).map_err(|e| e.to_string())
+}
+
 /// Arguments of `scenario shaper`.
 #[derive(Debug, clap::Args)]
 pub struct Args {
-    /// The design.
-    #[arg(value_enum)]
+    /// The design, as a scenario's `[reference.shaper] kind` names it:
+    /// zv, zvd, ei or si.
+    #[arg(value_parser = parse_kind)]
     kind: ShaperKind,
     /// Natural frequency of the mode (Hz).
     #[arg(long)]

@@ -382,7 +382,7 @@ pub struct ShaperSpec {
 }
 
 /// The shaper designs.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum ShaperKind {
     /// Zero vibration.
