@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""settle's planner against CasADi + IPOPT on the same transcription (issue 6).
+"""settle's planner against CasADi + IPOPT on the same transcription.
 
 Usage:
     python3 bench/planner_vs_casadi.py [--scenario FILE|NAME] [--scenario-bin PATH] [--json]
@@ -56,7 +56,7 @@ Its problem is solved twice:
 Prints a table, a row per solver: status, t_f, iterations, solve time (best
 of 3), the solver's own time, the largest violation, and the ratio of
 CasADi's solve time to settle's; then the relative difference of the two
-t_f and whether settle meets issue 6's target (≤ 100 ms and faster than
+t_f and whether settle meets its target (≤ 100 ms and faster than
 CasADi). --json prints one JSON object instead:
     {"scenario", "settle": {...}, "casadi": {...}, "tf_relative_difference",
      "ratio", "target": {"settle_max_s", "met"}}
@@ -678,7 +678,7 @@ def table(result: dict) -> str:
         "violation: the largest at and between the knots, a fraction of each constraint's scale",
         "ratio: CasADi's solve time / settle's",
         f"t_f: (CasADi − settle)/settle = {result['tf_relative_difference']:+.2e}",
-        f"issue 6 target, settle ≤ {SETTLE_TARGET_S * 1e3:.0f} ms and faster than CasADi: {met}",
+        f"target, settle ≤ {SETTLE_TARGET_S * 1e3:.0f} ms and faster than CasADi: {met}",
     ]
     return "\n".join(lines)
 

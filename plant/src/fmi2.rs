@@ -149,7 +149,7 @@ pub type fmi2DoStep =
     unsafe extern "C" fn(fmi2Component, fmi2Real, fmi2Real, fmi2Boolean) -> fmi2Status;
 
 /// The 34 functions of an FMI 2.0 co-simulation FMU, every one of which
-/// fmpy's `FMU2Slave` looks up when it loads a binary (FACTS.md).
+/// fmpy's `FMU2Slave` looks up when it loads a binary.
 pub const FUNCTIONS: [&str; 34] = [
     "fmi2GetTypesPlatform",
     "fmi2GetVersion",

@@ -5,8 +5,8 @@
 //!
 //! Each body is a frame `world → <body>`; its entity is locked to that
 //! frame, so only the transforms change as the arm moves and bends.
-//! Protobuf rather than JSON because Rerun reads these messages only in
-//! protobuf (FACTS.md); Foxglove and Lichtblick read either. The types and
+//! Protobuf rather than JSON because Rerun 0.41 decodes these messages only
+//! in protobuf; Foxglove and Lichtblick read either. The types and
 //! their schemas (`FileDescriptorSet`s) are those of the `foxglove` crate.
 
 use foxglove::messages::{

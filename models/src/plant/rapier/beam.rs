@@ -87,7 +87,7 @@ impl BeamParams {
     /// L³/(3EI) · (1 + 1/(2n²)) (second order in 1/n) instead of
     /// L³/(3EI) · (1 + 3/(2n) + 1/(2n²)), and the first mode comes within
     /// −2.8 / −0.7 / −0.2 % of ω₁ at n = 4 / 8 / 16 instead of −20 % /
-    /// … / −5.9 % (FACTS.md).
+    /// … / −5.9 %.
     pub fn joint_stiffness_nm_per_rad(&self, n: usize, j: usize) -> f64 {
         let k = self.flexural_rigidity_nm2() * n as f64 / self.length_m;
         if j == 0 { 2.0 * k } else { k }
@@ -129,7 +129,7 @@ impl BeamParams {
 /// rapier's implicit joint springs and damping: backward Euler, which damps
 /// the high, stiff lumped modes (≈ 5500 rad/s at n = 16 for a 1 m strip)
 /// that an explicit spring at 1 ms could not carry, at the price of a
-/// numerical damping ratio ≈ ωh/2 on each mode (FACTS.md).
+/// numerical damping ratio ≈ ωh/2 on each mode.
 pub(super) struct LumpedBeam {
     params: BeamParams,
     root: RigidBodyHandle,

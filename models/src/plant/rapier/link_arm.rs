@@ -113,9 +113,9 @@ impl FlexibleLinkArmParams {
 ///
 /// The beams' springs are rapier's implicit joint springs (the lumped
 /// chain's highest modes are far too stiff for explicit springs), so each
-/// beam mode r also loses amplitude to a numerical damping ratio ≈ ω_r h/2
-/// (FACTS.md): 1.3 % at the 4 Hz first mode of the tests' strip at h =
-/// 1 ms. The transmissions and the payload are explicit as in
+/// beam mode r also loses amplitude to a numerical damping ratio ≈ ω_r h/2:
+/// 1.3 % at the 4 Hz first mode of the tests' strip at h = 1 ms. The
+/// transmissions and the payload are explicit as in
 /// [`super::RapierFlexibleJointArm`].
 ///
 /// Input `tau` (N·m, one per joint). Outputs those of

@@ -45,7 +45,7 @@
 //! backward Euler, unconditionally stable, frequency atan(ωh)/h, numerical
 //! damping ratio ≈ ωh/2) and explicit torques that the plant computes each
 //! step (with rapier's semi-implicit Euler: symplectic Euler, no numerical
-//! damping, frequency error +(ωh)²/24, stable for ωh < 2) — FACTS.md.
+//! damping, frequency error +(ωh)²/24, stable for ωh < 2).
 //!
 //! - Transmissions and the payload are **explicit**. The accuracy tests
 //!   compare against an undamped reference (the Rk84 two-mass joint within
@@ -58,7 +58,7 @@
 //!   Spong's (on fixed anchors): a spring across two multibodies cannot be
 //!   a rapier joint spring.
 //! - Beam joints are **implicit**: the lumped chain's highest modes (≈
-//!   5500 rad/s for a 16-segment beam, FACTS.md) are spurious and far too
+//!   5500 rad/s for a 16-segment beam) are spurious and far too
 //!   stiff for explicit springs at 1 ms; backward Euler damps them, and the
 //!   first mode keeps its frequency (atan(ωh)/h: −0.02 % at 4 Hz, h =
 //!   1 ms), which is what the convergence test judges.
@@ -68,7 +68,7 @@
 //! The master calls [`crate::Plant::step`] `plant_substeps` times per
 //! communication step, each with h = step / plant_substeps, the input held.
 //! One call is one rapier step with `num_solver_iterations = 1` (rapier's
-//! solver iterations are its substeps, FACTS.md: more of them would hold
+//! solver iterations are its substeps: more of them would hold
 //! the explicit spring torques fixed across rapier's own substeps and feed
 //! the system energy, so the substepping is left to the master, which
 //! recomputes the torques every substep):

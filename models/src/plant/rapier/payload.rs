@@ -169,7 +169,7 @@ impl Accelerometer {
 /// multibody link free in translation along those axes relative to the
 /// tool; the spring and damper forces are explicit (symplectic Euler with
 /// the rest of the arm: no numerical damping, so the configured ζ is the
-/// simulated one, FACTS.md), applied to the mass and, reversed, to the tool
+/// simulated one), applied to the mass and, reversed, to the tool
 /// at the mass's position.
 pub(super) struct Payload {
     mount: RigidBodyHandle,

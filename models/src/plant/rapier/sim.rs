@@ -3,7 +3,7 @@
 //!
 //! Everything rapier-specific the plants need goes through [`Sim`], so that
 //! the plants read as mechanics (a rotor, a spring, a segment) and the
-//! pitfalls listed in `shared/FACTS.md` are handled once: the default joint
+//! pitfalls of rapier 0.36 are handled once: the default joint
 //! damping is zeroed, user forces are cleared after every step, link
 //! velocities are read from the generalized velocities (rapier's per-body
 //! velocities of multibody links lag a step), and rapier runs one substep per
@@ -49,7 +49,7 @@ pub(super) struct Sim {
 
 impl Sim {
     /// An empty world with uniform gravity (m/s²), no contacts, one solver
-    /// iteration (= one substep, FACTS.md) per [`Sim::step`].
+    /// iteration (= one substep) per [`Sim::step`].
     pub fn new(gravity_mps2: [f64; 3]) -> Self {
         let mut world = PhysicsWorld::new();
         world.gravity = Vector::from_array(gravity_mps2);
@@ -166,7 +166,7 @@ impl Sim {
 
     /// Ends construction: takes in the bodies' mass properties (rapier
     /// would only at the first step), zeroes rapier's default multibody
-    /// damping (0.1 on every angular DoF, FACTS.md) and places every body at
+    /// damping (0.1 on every angular DoF) and places every body at
     /// its coordinates. Call before setting springs, damping, friction or
     /// initial coordinates: joining multibodies re-indexes them.
     pub fn finish(&mut self) {
@@ -239,7 +239,7 @@ impl Sim {
 
     /// A passive spring of stiffness `k` (rest at 0) on `dof`, integrated by
     /// rapier implicitly: backward Euler, frequency atan(ωh)/h, numerical
-    /// damping ratio ≈ ωh/2 (FACTS.md).
+    /// damping ratio ≈ ωh/2.
     pub fn set_spring(&mut self, dof: Dof, k: f64) {
         self.with_dof(dof, |mb, link, _| {
             mb.link_mut(link)
@@ -397,7 +397,7 @@ impl Sim {
 
     /// Advances the world by `dt_s` in one rapier substep, under the forces
     /// added since the last step, then clears those forces (they persist in
-    /// rapier otherwise, FACTS.md).
+    /// rapier otherwise).
     pub fn step(&mut self, dt_s: f64) -> Result<(), PlantError> {
         if !(dt_s.is_finite() && dt_s > 0.0) {
             return Err(PlantError::Other(format!("step must be > 0 s, got {dt_s}")));
