@@ -91,22 +91,7 @@ impl Input {
             message,
         };
         if path.is_dir() {
-            let report = merge(&[path]).map_err(|e| input_error(e.to_string()))?;
-            let mut cases = Vec::new();
-            let entries = std::fs::read_dir(path).map_err(|e| input_error(e.to_string()))?;
-            let mut files: Vec<PathBuf> = entries
-                .filter_map(|e| e.ok().map(|e| e.path()))
-                .filter(|p| {
-                    let name = p.file_name().and_then(|n| n.to_str()).unwrap_or("");
-                    name.starts_with("shard-") && name.ends_with(".json")
-                })
-                .collect();
-            files.sort();
-            for file in files {
-                let shard = ShardResults::read(&file).map_err(|e| input_error(e.to_string()))?;
-                cases.extend(shard.results);
-            }
-            cases.sort_by_key(|c| c.case);
+            let (report, cases) = merge(&[path]).map_err(|e| input_error(e.to_string()))?;
             return Ok(Input::Sweep(report, cases));
         }
         let recording_error = match Recording::open(path) {

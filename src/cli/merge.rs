@@ -28,8 +28,8 @@ pub struct Args {
 pub fn run(args: Args) -> Exit {
     let dirs: Vec<&Path> = args.dirs.iter().map(PathBuf::as_path).collect();
     match merge(&dirs) {
-        Ok(report) if args.json => println!("{}", serde_json::json!(report)),
-        Ok(report) => print!("{}", report.text()),
+        Ok((report, _)) if args.json => println!("{}", serde_json::json!(report)),
+        Ok((report, _)) => print!("{}", report.text()),
         Err(e) => {
             eprintln!("error: {e}");
             return Exit::BadInput;

@@ -225,9 +225,10 @@ fn distribution(name: &str, unit: &str, k: usize, cases: &[&CaseResult]) -> Scor
 }
 
 /// Reads every `shard-*-of-*.json` in `dirs` and joins them into one
-/// report. The shards must be of one sweep (same name and hash) and hold
-/// every case exactly once.
-pub fn merge(dirs: &[&Path]) -> Result<Report, GateError> {
+/// report, with every case's result in the order of the cases. The shards
+/// must be of one sweep (same name and hash) and hold every case exactly
+/// once.
+pub fn merge(dirs: &[&Path]) -> Result<(Report, Vec<CaseResult>), GateError> {
     let mut shards = Vec::new();
     for dir in dirs {
         for path in shard_files(dir)? {
@@ -267,7 +268,7 @@ pub fn merge(dirs: &[&Path]) -> Result<Report, GateError> {
         )));
     }
     let results: Vec<CaseResult> = by_case.into_values().cloned().collect();
-    Ok(Report::of(&first.sweep, &first.sha256, &results))
+    Ok((Report::of(&first.sweep, &first.sha256, &results), results))
 }
 
 /// The shard result files in `dir`, sorted.
