@@ -38,6 +38,36 @@ pub enum Exit {
     BadInput = 2,
 }
 
+/// Why a command could not do what it was asked: the message [`main`]
+/// prints, and the code the process exits with.
+#[derive(Debug)]
+pub struct Refusal {
+    message: String,
+    exit: Exit,
+}
+
+impl Refusal {
+    /// Bad input, `error` printed as `error: …`.
+    fn bad_input(error: impl std::fmt::Display) -> Self {
+        Refusal {
+            message: format!("error: {error}"),
+            exit: Exit::BadInput,
+        }
+    }
+
+    /// Bad input whose message already names the file, line and column (a
+    /// scenario's diagnostics).
+    fn located(error: impl std::fmt::Display) -> Self {
+        Refusal {
+            message: error.to_string(),
+            exit: Exit::BadInput,
+        }
+    }
+}
+
+/// What a command gives: the exit code of what it did, or why it could not.
+type CommandOutcome = Result<Exit, Refusal>;
+
 impl From<Exit> for ExitCode {
     fn from(exit: Exit) -> Self {
         ExitCode::from(exit as u8)
@@ -105,7 +135,7 @@ pub fn main() -> ExitCode {
             .into();
         }
     };
-    let exit = match cli.command {
+    let outcome = match cli.command {
         Command::Run(args) => run::run(args),
         Command::Check(args) => check::run(args),
         Command::Metrics(args) => metrics::run(args),
@@ -122,16 +152,21 @@ pub fn main() -> ExitCode {
         Command::Train(args) => train::run(args),
         Command::Fmu(args) => fmu::run(args),
     };
-    exit.into()
+    match outcome {
+        Ok(exit) => exit.into(),
+        Err(refusal) => {
+            eprintln!("{}", refusal.message);
+            refusal.exit.into()
+        }
+    }
 }
 
 /// The folder of bundled scenarios, relative to the working directory.
 const SCENARIOS_DIR: &str = "scenarios";
 
 /// The scenario files of arguments `names`: each resolved
-/// ([`resolve_scenario`]), or with none named every file in `scenarios/`;
-/// when there are none, the error is printed and the exit code returned.
-fn scenario_files(names: &[String]) -> Result<Vec<PathBuf>, Exit> {
+/// ([`resolve_scenario`]), or with none named every file in `scenarios/`.
+fn scenario_files(names: &[String]) -> Result<Vec<PathBuf>, Refusal> {
     if !names.is_empty() {
         return Ok(names.iter().map(|s| resolve_scenario(s)).collect());
     }
@@ -140,10 +175,7 @@ fn scenario_files(names: &[String]) -> Result<Vec<PathBuf>, Exit> {
         Ok(_) => Err(format!("no scenario files (*.toml) in {SCENARIOS_DIR}/")),
         Err(e) => Err(format!("cannot read {SCENARIOS_DIR}/: {e}")),
     };
-    found.map_err(|message| {
-        eprintln!("error: {message}");
-        Exit::BadInput
-    })
+    found.map_err(Refusal::bad_input)
 }
 
 /// A scenario argument: a file if one exists at that path, else a name in

@@ -72,7 +72,11 @@ pub fn build(scenario: &Scenario) -> Result<Built, Vec<Problem>> {
 }
 
 /// The scoring plan of `run`, its paths checked against the recorded topics.
-fn scoring(scenario: &Scenario, run: &Run, unshaped_end_s: f64) -> Result<ScoringPlan, Vec<Problem>> {
+fn scoring(
+    scenario: &Scenario,
+    run: &Run,
+    unshaped_end_s: f64,
+) -> Result<ScoringPlan, Vec<Problem>> {
     let topics: Vec<(&str, Layout)> = topics::FRAME
         .into_iter()
         .zip(recorded_layouts(run))
@@ -181,7 +185,11 @@ pub fn recorded_layouts(run: &Run) -> [Layout; 6] {
 }
 
 /// A problem at `path`.
-fn problem(path: impl Into<String>, message: impl Into<String>, allowed: impl Into<String>) -> Problem {
+fn problem(
+    path: impl Into<String>,
+    message: impl Into<String>,
+    allowed: impl Into<String>,
+) -> Problem {
     Problem {
         path: path.into(),
         message: message.into(),

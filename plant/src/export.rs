@@ -33,4 +33,3 @@ impl ValueReferences {
         self.inputs + self.outputs
     }
 }
-

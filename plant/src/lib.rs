@@ -21,7 +21,9 @@ pub mod plant;
 
 pub use diagnostic::{Diagnostic, ScenarioError};
 pub use located::parse_plant;
-pub use plant::{ArmSpec, FmuBackend, FmuPlantSpec, PlantSpec, RapierArmSpec, RobotPreset, StartValue};
+pub use plant::{
+    ArmSpec, FmuBackend, FmuPlantSpec, PlantSpec, RapierArmSpec, RobotPreset, StartValue,
+};
 
 /// One value of a scenario that is not allowed.
 #[derive(Debug, Clone, PartialEq)]
@@ -36,7 +38,11 @@ pub struct Problem {
 
 impl Problem {
     /// The problem at `path`.
-    pub fn new(path: impl Into<String>, message: impl Into<String>, allowed: impl Into<String>) -> Self {
+    pub fn new(
+        path: impl Into<String>,
+        message: impl Into<String>,
+        allowed: impl Into<String>,
+    ) -> Self {
         Problem {
             path: path.into(),
             message: message.into(),

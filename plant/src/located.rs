@@ -47,7 +47,6 @@ pub fn parse_plant(file: &Path, source: &str) -> Result<PlantSpec, ScenarioError
     take_kinded::<PlantSpec>(doc.get_mut(), whole).map_err(|e| e.into_error(&fail))
 }
 
-
 /// An error found while taking a kinded section out of the document.
 pub enum KindError {
     /// What the section's type said, at its span.
@@ -140,12 +139,7 @@ fn quoted(names: &[&str]) -> String {
 /// deepest key whose key or value holds the span's start; for "missing
 /// field `x`" errors, which point at the table that lacks it, that table's
 /// path and `x`. Empty when the span is the whole document.
-pub fn field_of_error(
-    doc: &DeTable<'_>,
-    span: Range<usize>,
-    message: &str,
-    len: usize,
-) -> String {
+pub fn field_of_error(doc: &DeTable<'_>, span: Range<usize>, message: &str, len: usize) -> String {
     let whole = span.start == 0 && (span.is_empty() || span.end >= len);
     let mut path = if whole {
         Vec::new()

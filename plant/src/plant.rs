@@ -264,11 +264,9 @@ impl ArmSpec {
 
     /// Where the tool point is at the initial angles (m, base frame).
     pub fn initial_tool_point(&self) -> [f64; 3] {
-        models::dynamics::tcp_position(&self.robot(), &self.initial_q_rad, &self.tool_m)
-            .into()
+        models::dynamics::tcp_position(&self.robot(), &self.initial_q_rad, &self.tool_m).into()
     }
 }
-
 
 impl Kinded for PlantSpec {
     const SECTION: &'static str = "plant";
@@ -296,7 +294,6 @@ impl Kinded for PlantSpec {
         }
     }
 }
-
 
 /// A parameter the model refused, at its field of `[plant]` (the models
 /// name the initial angles `initial_q`, the file `initial_q_rad`).

@@ -6,8 +6,8 @@
 //! | 0 | every baseline was written |
 //! | 2 | a scenario could not be run (a bad file, a failed run, no `[gate]` table); its baseline is left as it was |
 
-use super::Exit;
 use super::gate::Selection;
+use super::{CommandOutcome, Exit};
 use harness::gate::{self, Blessed, report};
 
 /// Arguments of `scenario bless`.
@@ -18,11 +18,8 @@ pub struct Args {
 }
 
 /// Reruns the scenarios in parallel and writes their baselines.
-pub fn run(args: Args) -> Exit {
-    let files = match args.selection.files() {
-        Ok(files) => files,
-        Err(exit) => return exit,
-    };
+pub fn run(args: Args) -> CommandOutcome {
+    let files = args.selection.files()?;
     let mut exit = Exit::Ok;
     let results = gate::bless_all(&files, &args.selection.options());
     for result in results.into_iter().filter(|r| args.selection.keeps(r)) {
@@ -34,7 +31,7 @@ pub fn run(args: Args) -> Exit {
             }
         }
     }
-    exit
+    Ok(exit)
 }
 
 /// What blessing did: a new baseline, an unchanged one, or the changes.

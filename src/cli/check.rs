@@ -1,7 +1,7 @@
 //! `scenario check [SCENARIO...]`: read, validate and build scenarios
 //! without running them.
 
-use super::{Exit, scenario_files};
+use super::{CommandOutcome, Exit, scenario_files};
 use harness::runner::check_file;
 
 /// Arguments of `scenario check`.
@@ -14,11 +14,8 @@ pub struct Args {
 /// Builds each scenario's run (its plant, FMU, controller, network,
 /// reference, plan and scoring) and says which would be refused, and why.
 /// Exit code 0 when every one builds, 2 otherwise.
-pub fn run(args: Args) -> Exit {
-    let files = match scenario_files(&args.scenarios) {
-        Ok(files) => files,
-        Err(exit) => return exit,
-    };
+pub fn run(args: Args) -> CommandOutcome {
+    let files = scenario_files(&args.scenarios)?;
     let mut exit = Exit::Ok;
     for file in &files {
         match check_file(file) {
@@ -29,5 +26,5 @@ pub fn run(args: Args) -> Exit {
             }
         }
     }
-    exit
+    Ok(exit)
 }

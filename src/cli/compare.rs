@@ -10,7 +10,7 @@
 
 use std::path::PathBuf;
 
-use super::Exit;
+use super::{CommandOutcome, Exit, Refusal};
 use harness::gate::{Recorded, Verdict, compare, report};
 
 /// Arguments of `scenario compare`.
@@ -27,23 +27,18 @@ pub struct Args {
 }
 
 /// Compares the two recordings and prints the table.
-pub fn run(args: Args) -> Exit {
-    let runs = Recorded::open(&args.a).and_then(|a| Ok((a, Recorded::open(&args.b)?)));
-    let (a, b) = match runs {
-        Ok(runs) => runs,
-        Err(e) => {
-            eprintln!("error: {e}");
-            return Exit::BadInput;
-        }
-    };
+pub fn run(args: Args) -> CommandOutcome {
+    let (a, b) = Recorded::open(&args.a)
+        .and_then(|a| Ok((a, Recorded::open(&args.b)?)))
+        .map_err(Refusal::bad_input)?;
     let comparison = compare(&a.snapshot, &b);
     if args.json {
         println!("{}", report::comparison_json(&comparison));
     } else {
         print!("{}", report::text(&comparison));
     }
-    match comparison.verdict() {
+    Ok(match comparison.verdict() {
         Verdict::Regressed => Exit::RunFailed,
         _ => Exit::Ok,
-    }
+    })
 }

@@ -5,7 +5,7 @@
 use std::path::PathBuf;
 use std::time::{Duration, Instant};
 
-use super::{Exit, resolve_scenario};
+use super::{CommandOutcome, Exit, Refusal, resolve_scenario};
 use harness::fmu::{self, Setup, Value, archive, export};
 use harness::scenario::FmuBackend;
 
@@ -72,18 +72,13 @@ enum Backend {
 }
 
 /// Runs `scenario fmu`.
-pub fn run(args: Args) -> Exit {
-    let result = match args.command {
+pub fn run(args: Args) -> CommandOutcome {
+    match args.command {
         Command::Export(a) => export(&a),
         Command::Bench(a) => bench(&a),
-    };
-    match result {
-        Ok(()) => Exit::Ok,
-        Err(e) => {
-            eprintln!("error: {e}");
-            Exit::BadInput
-        }
     }
+    .map_err(Refusal::bad_input)?;
+    Ok(Exit::Ok)
 }
 
 fn export(args: &ExportArgs) -> Result<(), String> {

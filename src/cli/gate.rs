@@ -9,7 +9,7 @@
 
 use std::path::{Path, PathBuf};
 
-use super::{Exit, SCENARIOS_DIR, scenario_files};
+use super::{CommandOutcome, Exit, Refusal, SCENARIOS_DIR, scenario_files};
 use harness::gate::{self, Checked, GateError, GateOptions, report};
 
 /// Which scenarios, and where runs and baselines go: shared by `gate` and
@@ -28,7 +28,7 @@ pub struct Selection {
 
 impl Selection {
     /// The scenario files: those named, or every file in `scenarios/`.
-    pub fn files(&self) -> Result<Vec<PathBuf>, Exit> {
+    pub fn files(&self) -> Result<Vec<PathBuf>, Refusal> {
         scenario_files(&self.scenarios)
     }
 
@@ -66,18 +66,16 @@ pub struct Args {
 
 /// Reruns the scenarios in parallel, prints a table per scenario and a
 /// summary, writes the reports asked for.
-pub fn run(args: Args) -> Exit {
-    let files = match args.selection.files() {
-        Ok(files) => files,
-        Err(exit) => return exit,
-    };
+pub fn run(args: Args) -> CommandOutcome {
+    let files = args.selection.files()?;
     let checked: Vec<Checked> = gate::check_all(&files, &args.selection.options())
         .into_iter()
         .filter(|c| args.selection.keeps(&c.result))
         .collect();
     if checked.is_empty() {
-        eprintln!("error: no gated scenario (one with a [gate] table) in {SCENARIOS_DIR}/");
-        return Exit::BadInput;
+        return Err(Refusal::bad_input(format!(
+            "no gated scenario (one with a [gate] table) in {SCENARIOS_DIR}/"
+        )));
     }
     print_results(&checked, args.json);
     let written = [
@@ -92,7 +90,7 @@ pub fn run(args: Args) -> Exit {
             exit = Exit::BadInput;
         }
     }
-    exit
+    Ok(exit)
 }
 
 fn print_results(checked: &[Checked], json: bool) {

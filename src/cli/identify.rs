@@ -6,7 +6,7 @@ use std::path::PathBuf;
 
 use models::shaping::identify::{free_vibration, free_vibration_modes};
 
-use super::Exit;
+use super::{CommandOutcome, Exit, Refusal};
 use harness::record::{Recording, SignalPath};
 
 /// Arguments of `scenario identify`.
@@ -36,10 +36,10 @@ pub struct Args {
 }
 
 /// Identifies and prints the mode.
-pub fn run(args: Args) -> Exit {
-    match identify(&args) {
-        Ok(out) if args.json => println!("{out}"),
-        Ok(out) => {
+pub fn run(args: Args) -> CommandOutcome {
+    match identify(&args).map_err(Refusal::bad_input)? {
+        out if args.json => println!("{out}"),
+        out => {
             let hz = |v: &serde_json::Value| v["freq_hz"].as_f64().unwrap_or(f64::NAN);
             let zeta = |v: &serde_json::Value| v["damping"].as_f64().unwrap_or(f64::NAN);
             println!(
@@ -67,12 +67,8 @@ pub fn run(args: Args) -> Exit {
                 );
             }
         }
-        Err(e) => {
-            eprintln!("error: {e}");
-            return Exit::BadInput;
-        }
     }
-    Exit::Ok
+    Ok(Exit::Ok)
 }
 
 fn identify(args: &Args) -> Result<serde_json::Value, String> {

@@ -2,9 +2,9 @@
 
 use std::path::Path;
 
-use super::{Exit, SCENARIOS_DIR};
-use harness::table::Table;
+use super::{CommandOutcome, Exit, Refusal, SCENARIOS_DIR};
 use harness::scenario;
+use harness::table::Table;
 
 /// Arguments of `scenario list`.
 #[derive(Debug, clap::Args)]
@@ -12,14 +12,9 @@ pub struct Args {}
 
 /// Lists the scenarios in `scenarios/`, with their descriptions; a file
 /// that does not load is listed with its error.
-pub fn run(_args: Args) -> Exit {
-    let files = match scenario::discover(Path::new(SCENARIOS_DIR)) {
-        Ok(files) => files,
-        Err(e) => {
-            eprintln!("error: cannot read {SCENARIOS_DIR}/: {e}");
-            return Exit::BadInput;
-        }
-    };
+pub fn run(_args: Args) -> CommandOutcome {
+    let files = scenario::discover(Path::new(SCENARIOS_DIR))
+        .map_err(|e| Refusal::bad_input(format!("cannot read {SCENARIOS_DIR}/: {e}")))?;
     let mut table = Table::new(&["scenario", "description"]);
     let mut exit = Exit::Ok;
     for file in files {
@@ -36,5 +31,5 @@ pub fn run(_args: Args) -> Exit {
         }
     }
     print!("{}", table.render());
-    exit
+    Ok(exit)
 }

@@ -8,7 +8,7 @@
 
 use std::path::{Path, PathBuf};
 
-use super::Exit;
+use super::{CommandOutcome, Exit, Refusal};
 use harness::gate::merge::merge;
 
 /// Arguments of `scenario merge`.
@@ -25,15 +25,13 @@ pub struct Args {
 }
 
 /// Merges the shards and prints the report.
-pub fn run(args: Args) -> Exit {
+pub fn run(args: Args) -> CommandOutcome {
     let dirs: Vec<&Path> = args.dirs.iter().map(PathBuf::as_path).collect();
-    match merge(&dirs) {
-        Ok((report, _)) if args.json => println!("{}", serde_json::json!(report)),
-        Ok((report, _)) => print!("{}", report.text()),
-        Err(e) => {
-            eprintln!("error: {e}");
-            return Exit::BadInput;
-        }
+    let (report, _) = merge(&dirs).map_err(Refusal::bad_input)?;
+    if args.json {
+        println!("{}", serde_json::json!(report));
+    } else {
+        print!("{}", report.text());
     }
-    Exit::Ok
+    Ok(Exit::Ok)
 }

@@ -2,11 +2,11 @@
 
 use std::path::PathBuf;
 
-use super::{Exit};
-use harness::table::{Table, number};
+use super::{CommandOutcome, Exit, Refusal};
 use harness::record::Recording;
 use harness::runner::rescore;
 use harness::scoring::scores_json;
+use harness::table::{Table, number};
 
 /// Arguments of `scenario metrics`.
 #[derive(Debug, clap::Args)]
@@ -19,15 +19,10 @@ pub struct Args {
 }
 
 /// Rescores the run from the file alone and prints the scores.
-pub fn run(args: Args) -> Exit {
-    let scored = Recording::open(&args.run).and_then(|recording| rescore(&recording));
-    let (plan, scores) = match scored {
-        Ok(scored) => scored,
-        Err(e) => {
-            eprintln!("error: {e}");
-            return Exit::BadInput;
-        }
-    };
+pub fn run(args: Args) -> CommandOutcome {
+    let (plan, scores) = Recording::open(&args.run)
+        .and_then(|recording| rescore(&recording))
+        .map_err(Refusal::bad_input)?;
     let named = scores.named();
     if args.json {
         let (metrics, units) = scores_json(&scores);
@@ -52,5 +47,5 @@ pub fn run(args: Args) -> Exit {
         }
         print!("{}", table.render());
     }
-    Exit::Ok
+    Ok(Exit::Ok)
 }

@@ -1,10 +1,10 @@
 //! `scenario plan SCENARIO [--json]`: solve a scenario's planning problem
 //! alone (seed ch. 5), without simulating.
 
-use harness::table::{Table, number};
-use super::{Exit, resolve_scenario};
+use super::{CommandOutcome, Exit, Refusal, resolve_scenario};
 use harness::build::{arm_plan, plan_summary};
 use harness::scenario::{self, ReferenceKind};
+use harness::table::{Table, number};
 
 /// Arguments of `scenario plan`.
 #[derive(Debug, clap::Args)]
@@ -21,29 +21,17 @@ pub struct Args {
 /// Plans the scenario's motion and prints the outcome. Exit code 0 when
 /// the planner converged, 1 when it did not (the status says how it
 /// stopped), 2 for a bad file or a reference that is not planned.
-pub fn run(args: Args) -> Exit {
+pub fn run(args: Args) -> CommandOutcome {
     let file = resolve_scenario(&args.scenario);
-    let (scenario, source) = match scenario::read(&file) {
-        Ok(read) => read,
-        Err(e) => {
-            eprintln!("{e}");
-            return Exit::BadInput;
-        }
-    };
+    let (scenario, source) = scenario::read(&file).map_err(Refusal::located)?;
     if scenario.reference.kind != ReferenceKind::Planned {
-        eprintln!(
-            "error: {}: the reference is not planned; allowed: [reference] kind = \"planned\" with a [plan] table",
+        return Err(Refusal::bad_input(format!(
+            "{}: the reference is not planned; allowed: [reference] kind = \"planned\" with a [plan] table",
             file.display()
-        );
-        return Exit::BadInput;
+        )));
     }
-    let plan = match arm_plan(&scenario) {
-        Ok(plan) => plan,
-        Err(problem) => {
-            eprintln!("{}", scenario::locate(&file, &source, vec![problem]));
-            return Exit::BadInput;
-        }
-    };
+    let plan = arm_plan(&scenario)
+        .map_err(|problem| Refusal::located(scenario::locate(&file, &source, vec![problem])))?;
     let planned = plan.planned();
     let report = &planned.solution.report;
     if args.json {
@@ -72,12 +60,13 @@ pub fn run(args: Args) -> Exit {
         print!("{}", table.render());
     }
     if report.status == models::planning::Status::Converged {
-        Exit::Ok
-    } else {
-        eprintln!(
+        return Ok(Exit::Ok);
+    }
+    Err(Refusal {
+        message: format!(
             "{}: the planner stopped: {:?}",
             scenario.name, report.status
-        );
-        Exit::RunFailed
-    }
+        ),
+        exit: Exit::RunFailed,
+    })
 }

@@ -8,7 +8,7 @@
 
 use std::path::{Path, PathBuf};
 
-use super::Exit;
+use super::{CommandOutcome, Exit, Refusal};
 use harness::report::{Input, write};
 
 /// Where reports go by default, relative to the working directory.
@@ -26,7 +26,7 @@ pub struct Args {
 }
 
 /// Writes the report and prints the files written.
-pub fn run(args: Args) -> Exit {
+pub fn run(args: Args) -> CommandOutcome {
     let written = Input::read(&args.input).and_then(|input| {
         let dir = args
             .out
@@ -34,17 +34,10 @@ pub fn run(args: Args) -> Exit {
             .unwrap_or_else(|| Path::new(REPORTS_DIR).join(input.name()));
         write(&input, &dir)
     });
-    match written {
-        Ok(written) => {
-            for plot in &written.plots {
-                println!("{}", plot.display());
-            }
-            println!("{}", written.index.display());
-            Exit::Ok
-        }
-        Err(e) => {
-            eprintln!("error: {e}");
-            Exit::BadInput
-        }
+    let written = written.map_err(Refusal::bad_input)?;
+    for plot in &written.plots {
+        println!("{}", plot.display());
     }
+    println!("{}", written.index.display());
+    Ok(Exit::Ok)
 }

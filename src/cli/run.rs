@@ -2,12 +2,12 @@
 
 use std::path::PathBuf;
 
-use super::{Exit, scenario_files};
-use harness::table::{Table, number};
+use super::{CommandOutcome, Exit, Refusal, scenario_files};
 use harness::cosim::Outcome;
-use harness::runner::{RunError, RunOptions, RunReport, run_file};
 use harness::metrics::SCORES;
+use harness::runner::{RunError, RunOptions, RunReport, run_file};
 use harness::scoring::scores_json;
+use harness::table::{Table, number};
 
 /// Arguments of `scenario run`.
 #[derive(Debug, clap::Args)]
@@ -31,24 +31,19 @@ pub struct Args {
 
 /// Runs the scenarios one after the other; a bad file or a failed run does
 /// not stop the others. Exit code: the worst of them.
-pub fn run(args: Args) -> Exit {
-    let files = match scenario_files(&args.scenarios) {
-        Ok(files) => files,
-        Err(exit) => return exit,
-    };
+pub fn run(args: Args) -> CommandOutcome {
+    let files = scenario_files(&args.scenarios)?;
     if args.out.is_some() && files.len() > 1 {
-        eprintln!(
-            "error: --out names one file, but {} scenarios are to run",
+        return Err(Refusal::bad_input(format!(
+            "--out names one file, but {} scenarios are to run",
             files.len()
-        );
-        return Exit::BadInput;
+        )));
     }
     if let Some(out) = args.out.as_ref().filter(|o| o.exists()) {
-        eprintln!(
-            "error: {} exists; runs are never overwritten",
+        return Err(Refusal::bad_input(format!(
+            "{} exists; runs are never overwritten",
             out.display()
-        );
-        return Exit::BadInput;
+        )));
     }
     let options = RunOptions {
         out: args.out,
@@ -102,7 +97,7 @@ pub fn run(args: Args) -> Exit {
             println!("recorded {}", path.display());
         }
     }
-    exit
+    Ok(exit)
 }
 
 /// One run as a JSON object.

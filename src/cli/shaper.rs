@@ -3,9 +3,9 @@
 use models::shaping::Mode;
 use models::shaping::apply::time_scales;
 
-use super::Exit;
-use harness::table::{Table, number};
+use super::{CommandOutcome, Exit, Refusal};
 use harness::scenario::{ShaperKind, ShaperSpec, ShapingMethod, ShapingSpace};
+use harness::table::{Table, number};
 
 /// A shaper kind by the name a scenario file gives it.
 fn parse_kind(name: &str) -> Result<ShaperKind, String> {
@@ -76,14 +76,8 @@ fn spec(args: &Args) -> ShaperSpec {
 }
 
 /// Designs the shaper and prints it.
-pub fn run(args: Args) -> Exit {
-    let shaper = match spec(&args).design() {
-        Ok(shaper) => shaper,
-        Err(e) => {
-            eprintln!("error: {e}");
-            return Exit::BadInput;
-        }
-    };
+pub fn run(args: Args) -> CommandOutcome {
+    let shaper = spec(&args).design().map_err(Refusal::bad_input)?;
     let delay = shaper.delay_s();
     let scales = args.duration.map(|t| time_scales(t, delay));
     if let Some((alpha, _)) = scales.filter(|(a, _)| *a <= 0.0) {
@@ -109,7 +103,7 @@ pub fn run(args: Args) -> Exit {
             out["alpha_prime"] = alpha_prime.into();
         }
         println!("{out}");
-        return Exit::Ok;
+        return Ok(Exit::Ok);
     }
     let mut table = Table::new(&["impulse", "t_s", "amplitude"]);
     for (k, i) in shaper.impulses().iter().enumerate() {
@@ -133,5 +127,5 @@ pub fn run(args: Args) -> Exit {
         ]);
     }
     print!("{}", sensitivity.render());
-    Exit::Ok
+    Ok(Exit::Ok)
 }

@@ -11,7 +11,7 @@ use std::path::{Path, PathBuf};
 
 use indicatif::{ProgressBar, ProgressStyle};
 
-use super::Exit;
+use super::{CommandOutcome, Exit, Refusal};
 use harness::gate::GateError;
 use harness::gate::merge::Report;
 use harness::gate::sweep::{Shard, ShardResults, Sweep};
@@ -34,27 +34,20 @@ pub struct Args {
 }
 
 /// Runs the shard, writes its results and prints the distribution of its scores.
-pub fn run(args: Args) -> Exit {
-    match sweep(&args) {
-        Ok((path, results)) => {
-            let report = Report::of(&results.sweep, &results.sha256, &results.results);
-            if args.json {
-                println!("{}", serde_json::json!({"results": path, "report": report}));
-            } else {
-                print!("{}", report.text());
-                println!("results {}", path.display());
-            }
-            if report.failed.is_empty() {
-                Exit::Ok
-            } else {
-                Exit::RunFailed
-            }
-        }
-        Err(e) => {
-            eprintln!("error: {e}");
-            Exit::BadInput
-        }
+pub fn run(args: Args) -> CommandOutcome {
+    let (path, results) = sweep(&args).map_err(Refusal::bad_input)?;
+    let report = Report::of(&results.sweep, &results.sha256, &results.results);
+    if args.json {
+        println!("{}", serde_json::json!({"results": path, "report": report}));
+    } else {
+        print!("{}", report.text());
+        println!("results {}", path.display());
     }
+    Ok(if report.failed.is_empty() {
+        Exit::Ok
+    } else {
+        Exit::RunFailed
+    })
 }
 
 fn sweep(args: &Args) -> Result<(PathBuf, ShardResults), GateError> {

@@ -8,7 +8,7 @@ use std::path::PathBuf;
 use models::control::{Placement, Trained, TrainingOptions, augmented_state, train};
 use models::reference::ReferenceSample;
 
-use super::Exit;
+use super::{CommandOutcome, Exit, Refusal};
 use harness::record::{Recording, topics};
 
 /// Arguments of `scenario train`.
@@ -43,31 +43,24 @@ pub struct Args {
 }
 
 /// Places the units and writes the network.
-pub fn run(args: Args) -> Exit {
-    let trained = match place(&args) {
-        Ok(trained) => trained,
-        Err(e) => {
-            eprintln!("error: {e}");
-            return Exit::BadInput;
-        }
-    };
+pub fn run(args: Args) -> CommandOutcome {
+    let trained = place(&args).map_err(Refusal::bad_input)?;
     let text = serde_json::to_string_pretty(&trained).expect("a network serializes");
     let parent = args.out.parent().filter(|p| !p.as_os_str().is_empty());
     let written = parent
         .map_or(Ok(()), std::fs::create_dir_all)
         .and_then(|()| std::fs::File::create_new(&args.out))
         .and_then(|mut f| f.write_all(text.as_bytes()));
-    if let Err(e) = written {
-        eprintln!(
-            "error: {}: {e} (a network file is never overwritten)",
+    written.map_err(|e| {
+        Refusal::bad_input(format!(
+            "{}: {e} (a network file is never overwritten)",
             args.out.display()
-        );
-        return Exit::BadInput;
-    }
+        ))
+    })?;
     let r = &trained.training;
     if args.json {
         println!("{}", serde_json::to_string(r).expect("a report serializes"));
-        return Exit::Ok;
+        return Ok(Exit::Ok);
     }
     println!(
         "{} samples of the augmented state X (n = {}) from {}",
@@ -92,7 +85,7 @@ pub fn run(args: Args) -> Exit {
         r.plane_grid
     );
     println!("wrote {}", args.out.display());
-    Exit::Ok
+    Ok(Exit::Ok)
 }
 
 /// The augmented states of the recording, in time order, and the network

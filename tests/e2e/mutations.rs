@@ -172,11 +172,16 @@ fn run(w: &Workdir, file: &str, out: &str) -> Option<Output> {
 /// Whether `stderr` has a line `…FILE:LINE:COLUMN: …` for `file`.
 fn located(stderr: &str, file: &str) -> bool {
     stderr.lines().any(|line| {
-        line.split_once(&format!("{file}:")).is_some_and(|(_, rest)| {
-            let mut parts = rest.splitn(3, ':');
-            let mut number = || parts.next().is_some_and(|p| !p.is_empty() && p.bytes().all(|b| b.is_ascii_digit()));
-            number() && number()
-        })
+        line.split_once(&format!("{file}:"))
+            .is_some_and(|(_, rest)| {
+                let mut parts = rest.splitn(3, ':');
+                let mut number = || {
+                    parts
+                        .next()
+                        .is_some_and(|p| !p.is_empty() && p.bytes().all(|b| b.is_ascii_digit()))
+                };
+                number() && number()
+            })
     })
 }
 
@@ -192,7 +197,9 @@ fn holds_the_contract(w: &Workdir, file: &str, source: &str) -> Result<i32, Stri
             let (_, err) = text(&output);
             match output.status.code() {
                 _ if err.contains("panicked") => Err(format!("panicked:\n{err}")),
-                Some(2) if !located(&err, file) => Err(format!("exit 2 without FILE:LINE:COL:\n{err}")),
+                Some(2) if !located(&err, file) => {
+                    Err(format!("exit 2 without FILE:LINE:COL:\n{err}"))
+                }
                 Some(code @ 0..=2) => Ok(code),
                 code => Err(format!("exit {code:?}:\n{err}")),
             }
@@ -236,13 +243,15 @@ fn no_mutation_of_a_bundled_scenario_panics_and_every_refusal_is_located() {
             let k = n.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
             let file = format!("scenarios/mutated-{k}.toml");
             let source = mutation.apply(&scenario.source, line);
-            holds_the_contract(&w, &file, &source).map(|_| ()).map_err(|e| {
-                TestCaseError::fail(format!(
-                    "{} line {} {mutation:?}: {e}",
-                    scenario.name,
-                    line + 1
-                ))
-            })
+            holds_the_contract(&w, &file, &source)
+                .map(|_| ())
+                .map_err(|e| {
+                    TestCaseError::fail(format!(
+                        "{} line {} {mutation:?}: {e}",
+                        scenario.name,
+                        line + 1
+                    ))
+                })
         })
         .unwrap();
 }
@@ -264,14 +273,54 @@ fn with_value(name: &str, key: &str, value: &str) -> String {
 fn values_that_made_a_model_refuse_its_parameters_are_located_refusals() {
     let w = workdir();
     let cases = [
-        ("ctrl_ur16e_pd_mismatch", "stiffness_scale", "1e308", "model_error"),
-        ("ctrl_ur16e_pd_mismatch", "link_inertia_scale", "1e308", "model_error"),
-        ("rapier_ur16e_payload_unshaped", "natural_frequency_hz", "0", "plant.payload"),
-        ("rapier_ur16e_payload_unshaped", "natural_frequency_hz", "-1", "plant.payload"),
-        ("rapier_ur16e_payload_unshaped", "natural_frequency_hz", "inf", "plant.payload"),
-        ("rapier_ur16e_payload_unshaped", "damping_ratio", "nan", "plant.payload"),
-        ("rapier_ur16e_payload_unshaped", "damping_ratio", "inf", "plant.payload"),
-        ("rapier_ur16e_payload_unshaped", "damping_ratio", "-1", "plant.payload"),
+        (
+            "ctrl_ur16e_pd_mismatch",
+            "stiffness_scale",
+            "1e308",
+            "model_error",
+        ),
+        (
+            "ctrl_ur16e_pd_mismatch",
+            "link_inertia_scale",
+            "1e308",
+            "model_error",
+        ),
+        (
+            "rapier_ur16e_payload_unshaped",
+            "natural_frequency_hz",
+            "0",
+            "plant.payload",
+        ),
+        (
+            "rapier_ur16e_payload_unshaped",
+            "natural_frequency_hz",
+            "-1",
+            "plant.payload",
+        ),
+        (
+            "rapier_ur16e_payload_unshaped",
+            "natural_frequency_hz",
+            "inf",
+            "plant.payload",
+        ),
+        (
+            "rapier_ur16e_payload_unshaped",
+            "damping_ratio",
+            "nan",
+            "plant.payload",
+        ),
+        (
+            "rapier_ur16e_payload_unshaped",
+            "damping_ratio",
+            "inf",
+            "plant.payload",
+        ),
+        (
+            "rapier_ur16e_payload_unshaped",
+            "damping_ratio",
+            "-1",
+            "plant.payload",
+        ),
         ("pd_ur16e_joint_move", "duration_s", "1e308", "duration_s"),
     ];
     for (i, (name, key, value, field)) in cases.into_iter().enumerate() {
@@ -281,15 +330,24 @@ fn values_that_made_a_model_refuse_its_parameters_are_located_refusals() {
         assert_exit(&output, 2);
         let (_, err) = text(&output);
         assert!(located(&err, &file), "{name} {key} = {value}:\n{err}");
-        assert!(err.contains(&format!("`{field}")), "{name} {key} = {value}: not at `{field}`:\n{err}");
-        assert!(!w.path().join("x.mcap").exists(), "{name} {key} = {value}: recorded");
+        assert!(
+            err.contains(&format!("`{field}")),
+            "{name} {key} = {value}: not at `{field}`:\n{err}"
+        );
+        assert!(
+            !w.path().join("x.mcap").exists(),
+            "{name} {key} = {value}: recorded"
+        );
     }
 }
 
 #[test]
 fn a_duration_past_the_clock_says_the_largest_allowed() {
     let w = workdir();
-    w.write("scenarios/long.toml", &with_value("pd_ur16e_joint_move", "duration_s", "1e308"));
+    w.write(
+        "scenarios/long.toml",
+        &with_value("pd_ur16e_joint_move", "duration_s", "1e308"),
+    );
     let output = w.scenario(&["run", "scenarios/long.toml", "--out", "x.mcap"]);
     assert_exit(&output, 2);
     let (_, err) = text(&output);

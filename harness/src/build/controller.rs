@@ -28,7 +28,8 @@ pub(super) fn controller(
     reference: &dyn Reference,
 ) -> Result<Box<dyn Controller>, Vec<Problem>> {
     let joints = scenario.plant.joints();
-    let gains = |name: &str, value: &PerJoint| per_joint(&format!("controller.{name}"), value, joints);
+    let gains =
+        |name: &str, value: &PerJoint| per_joint(&format!("controller.{name}"), value, joints);
     let controller: Box<dyn Controller> = match &scenario.controller {
         ControllerSpec::Pd(pd) => {
             let gains = PdGains {
@@ -52,14 +53,24 @@ pub(super) fn controller(
                 kp: gains("kp", &ct.kp)?,
                 kd: gains("kd", &ct.kd)?,
             };
-            Box::new(Stateful::new(ComputedTorque::new(nominal_arm(&scenario.plant)?, gains)))
+            Box::new(Stateful::new(ComputedTorque::new(
+                nominal_arm(&scenario.plant)?,
+                gains,
+            )))
         }
-        ControllerSpec::Backstepping(b) => {
-            Box::new(Stateful::new(backstepping(b, nominal_arm(&scenario.plant)?)?))
-        }
+        ControllerSpec::Backstepping(b) => Box::new(Stateful::new(backstepping(
+            b,
+            nominal_arm(&scenario.plant)?,
+        )?)),
         ControllerSpec::Neuroadaptive(b) => {
             let model = nominal_arm(&scenario.plant)?;
-            let missing = |table: &str| vec![problem("controller", format!("missing table `[controller.{table}]`"), "kappa1, kappa2, f1, f2, gamma1, gamma2")];
+            let missing = |table: &str| {
+                vec![problem(
+                    "controller",
+                    format!("missing table `[controller.{table}]`"),
+                    "kappa1, kappa2, f1, f2, gamma1, gamma2",
+                )]
+            };
             let a = b.adaptation.as_ref().ok_or_else(|| missing("adaptation"))?;
             let gains = AdaptationGains {
                 kappa1: per_joint("controller.adaptation.kappa1", &a.kappa1, joints)?,
@@ -70,18 +81,28 @@ pub(super) fn controller(
                 gamma2: a.gamma2,
                 filter_rad_s: a.filter_rad_s.unwrap_or(DEFAULT_FILTER_RAD_S),
             };
-            let network = network(scenario, b.network.as_ref(), &model, reference).map_err(|message| {
-                vec![problem(
-                    "controller.network",
-                    message,
-                    "a network file of `scenario train` for this arm, or settings to place one \
+            let network =
+                network(scenario, b.network.as_ref(), &model, reference).map_err(|message| {
+                    vec![problem(
+                        "controller.network",
+                        message,
+                        "a network file of `scenario train` for this arm, or settings to place one \
                      along the reference",
-                )]
-            })?;
-            Box::new(Stateful::new(Neuroadaptive::new(backstepping(b, model)?, network, gains)))
+                    )]
+                })?;
+            Box::new(Stateful::new(Neuroadaptive::new(
+                backstepping(b, model)?,
+                network,
+                gains,
+            )))
         }
     };
-    measured(controller.required_measurements(), outputs, joints, &scenario.plant)?;
+    measured(
+        controller.required_measurements(),
+        outputs,
+        joints,
+        &scenario.plant,
+    )?;
     Ok(controller)
 }
 
@@ -96,26 +117,36 @@ fn measured(
     let fmu = matches!(plant, PlantSpec::Fmu(_));
     let problems: Vec<Problem> = required
         .iter()
-        .filter_map(|port| match outputs.ports().iter().find(|p| p.name == *port) {
-            Some(p) if p.len == joints => None,
-            Some(p) => Some(problem(
-                if fmu { format!("plant.outputs.{port}") } else { "controller.kind".into() },
-                format!("{} variables for {joints} joint(s)", p.len),
-                format!("one plant output per joint ({joints})"),
-            )),
-            None if fmu => Some(problem(
-                "plant.outputs",
-                format!("no `{port}`, which the controller measures"),
-                format!("`{port} = [\"<FMU output>\", …]`, one per joint"),
-            )),
-            None => Some(problem(
-                "controller.kind",
-                format!("the plant has no output `{port}`, which the controller measures"),
-                "a controller that measures what this plant outputs",
-            )),
-        })
+        .filter_map(
+            |port| match outputs.ports().iter().find(|p| p.name == *port) {
+                Some(p) if p.len == joints => None,
+                Some(p) => Some(problem(
+                    if fmu {
+                        format!("plant.outputs.{port}")
+                    } else {
+                        "controller.kind".into()
+                    },
+                    format!("{} variables for {joints} joint(s)", p.len),
+                    format!("one plant output per joint ({joints})"),
+                )),
+                None if fmu => Some(problem(
+                    "plant.outputs",
+                    format!("no `{port}`, which the controller measures"),
+                    format!("`{port} = [\"<FMU output>\", …]`, one per joint"),
+                )),
+                None => Some(problem(
+                    "controller.kind",
+                    format!("the plant has no output `{port}`, which the controller measures"),
+                    "a controller that measures what this plant outputs",
+                )),
+            },
+        )
         .collect();
-    if problems.is_empty() { Ok(()) } else { Err(problems) }
+    if problems.is_empty() {
+        Ok(())
+    } else {
+        Err(problems)
+    }
 }
 
 /// The values of a per-joint setting at `path` for `joints` joints.
@@ -223,7 +254,11 @@ pub fn nominal_gravity(plant: &PlantSpec) -> Option<GravityCompensation> {
     }
     let robot = plant.nominal_robot()?;
     Some(GravityCompensation {
-        stiffness_nm_per_rad: robot.joints.iter().map(|j| j.drive.stiffness_nm_per_rad).collect(),
+        stiffness_nm_per_rad: robot
+            .joints
+            .iter()
+            .map(|j| j.drive.stiffness_nm_per_rad)
+            .collect(),
         gravity: Arc::new(ArmGravity::new(robot)),
     })
 }

@@ -36,7 +36,10 @@ pub(super) fn plant(scenario: &Scenario) -> Result<Box<dyn Plant>, Vec<Problem>>
 /// # Errors
 ///
 /// A parameter the model refuses, at its field.
-pub fn model_plant(spec: &PlantSpec, error: Option<&ModelErrorSpec>) -> Result<Box<dyn Plant>, Problem> {
+pub fn model_plant(
+    spec: &PlantSpec,
+    error: Option<&ModelErrorSpec>,
+) -> Result<Box<dyn Plant>, Problem> {
     let (PlantSpec::FlexibleJointArm(arm), Some(error)) = (spec, error) else {
         return match error {
             None => spec.build(None),

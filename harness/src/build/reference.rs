@@ -3,6 +3,7 @@
 
 use std::sync::Arc;
 
+use models::Reference;
 use models::planning::{ArmPlan, Model, Planned};
 use models::reference::{
     CartesianLine, Profile, Quintic, ReferenceSample, RestToRest, SCurve, Step, Trapezoid,
@@ -11,7 +12,6 @@ use models::shaping::apply::{
     BoxedProfile, ModifiedZeroTimeDelay, Shaped, ShapedReference, TimeScaled, time_scales,
     zero_time_delay,
 };
-use models::Reference;
 
 use super::problem;
 use crate::scenario::{
@@ -51,7 +51,10 @@ pub(super) fn reference(
             spec.from.clone().unwrap_or_default(),
             spec.to.clone().unwrap_or_default(),
         );
-        return Ok((Box::new(RestToRest::new(from, to, spec.start_s, profile)), None));
+        return Ok((
+            Box::new(RestToRest::new(from, to, spec.start_s, profile)),
+            None,
+        ));
     };
     let line = line(&scenario.plant, path, spec.start_s, profile).map_err(|message| {
         vec![problem(
@@ -60,11 +63,18 @@ pub(super) fn reference(
             "a line the arm reaches all along, from its initial angles",
         )]
     })?;
-    let joint_shaper = spec.shaper.as_ref().filter(|s| s.space == ShapingSpace::Joints);
+    let joint_shaper = spec
+        .shaper
+        .as_ref()
+        .filter(|s| s.space == ShapingSpace::Joints);
     Ok(match joint_shaper {
         Some(shaping) => {
             let shaper = shaping.design().map_err(|e| {
-                vec![problem("reference.shaper", e.to_string(), "a shaper that can be designed")]
+                vec![problem(
+                    "reference.shaper",
+                    e.to_string(),
+                    "a shaper that can be designed",
+                )]
             })?;
             (Box::new(ShapedReference::new(line, shaper)), None)
         }
