@@ -3,7 +3,7 @@
 //! exits 0, 1 or 2, never panics, and an exit 2 names the file, line and
 //! column of what is wrong.
 //!
-//! The property test draws `PROPTEST_CASES` mutations (64 unless set),
+//! The property test draws `PROPTEST_CASES` mutations (256 unless set),
 //! from a fixed seed unless `SETTLE_MUTATION_SEED` gives another.
 
 use std::path::{Path, PathBuf};
@@ -217,7 +217,7 @@ fn no_mutation_of_a_bundled_scenario_panics_and_every_refusal_is_located() {
     let cases = std::env::var("PROPTEST_CASES")
         .ok()
         .and_then(|c| c.parse().ok())
-        .unwrap_or(64);
+        .unwrap_or(256);
     let seed = std::env::var("SETTLE_MUTATION_SEED")
         .ok()
         .and_then(|s| s.parse().ok())
