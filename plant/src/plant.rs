@@ -1,10 +1,12 @@
 //! The `[plant]` table: one place for every plant kind — its parameters,
 //! its name in the file, its joint count, its rigid model and its builder.
+//! A new kind is its parameters' type implementing [`Kind`] and one line of
+//! the [`plant_kinds!`] table.
 
 use std::collections::BTreeMap;
 
 use models::Plant;
-use models::plant::rapier::{RapierFlexibleJointArm, RapierFlexibleLinkArm};
+use models::plant::rapier::{FlexibleLinkArmParams, RapierFlexibleJointArm, RapierFlexibleLinkArm};
 use models::plant::{FlexibleJoint, FlexibleJointArm, FlexibleJointParams, InvalidParameter};
 use models::robot::Robot;
 use serde::{Deserialize, Serialize};
@@ -13,22 +15,107 @@ use toml::de::ValueDeserializer;
 use crate::Problem;
 use crate::located::Kinded;
 
-/// `[plant]`, chosen by `kind`.
-#[derive(Debug, Clone, Serialize)]
-#[serde(tag = "kind", rename_all = "snake_case")]
-pub enum PlantSpec {
+/// What a plant kind's parameters say of the plant: every kind of the
+/// [`plant_kinds!`] table implements it.
+pub trait Kind {
+    /// The number of joints.
+    fn joints(&self) -> usize;
+
+    /// The rigid-arm model of the plant, where it has one: what model-based
+    /// controllers compensate with and the inverse kinematics of a path uses.
+    fn arm(&self) -> Option<ArmSpec> {
+        None
+    }
+
+    /// The robot that model-based controllers compensate with: by default
+    /// the arm's rigid model.
+    fn nominal_robot(&self) -> Option<Robot> {
+        self.arm().map(|arm| arm.robot())
+    }
+
+    /// The plant, one of settle's own models, its arm's robot replaced by
+    /// `robot` where given (a scenario's model error).
+    ///
+    /// # Errors
+    ///
+    /// A parameter the model refuses, at its field of `[plant]`.
+    fn build(&self, robot: Option<Robot>) -> Result<Box<dyn Plant>, Problem>;
+}
+
+/// Declares the plant kinds from one table, a line each: the name a file
+/// gives the kind, the variant of [`PlantSpec`] and the parameters' type
+/// (which implements [`Kind`]). Makes the enum, its serialization by
+/// `kind`, the list of kinds and the reading of each.
+macro_rules! plant_kinds {
+    ($($(#[doc = $doc:literal])+ $name:literal => $variant:ident($params:ty),)+) => {
+        /// `[plant]`, chosen by `kind`.
+        #[derive(Debug, Clone, Serialize)]
+        #[serde(tag = "kind")]
+        pub enum PlantSpec {
+            $($(#[doc = $doc])+ #[serde(rename = $name)] $variant($params),)+
+        }
+
+        impl PlantSpec {
+            /// What the parameters of this kind say of the plant.
+            fn kind(&self) -> &dyn Kind {
+                match self {
+                    $(PlantSpec::$variant(params) => params,)+
+                }
+            }
+        }
+
+        impl Kinded for PlantSpec {
+            const SECTION: &'static str = "plant";
+            const KINDS: &'static [&'static str] = &[$($name),+];
+            fn from_kind(kind: &str, table: ValueDeserializer<'_>) -> Result<Self, toml::de::Error> {
+                match kind {
+                    $($name => Deserialize::deserialize(table).map(PlantSpec::$variant),)+
+                    _ => unreachable!("kind checked against KINDS"),
+                }
+            }
+        }
+    };
+}
+
+plant_kinds! {
     /// One motor and one link on a torsional spring-damper, analytic (Rk84).
-    FlexibleJoint(FlexibleJointParams),
+    "flexible_joint" => FlexibleJoint(FlexibleJointParams),
     /// A serial arm with flexible joints, Spong's model, analytic (Rk84).
-    FlexibleJointArm(ArmSpec),
+    "flexible_joint_arm" => FlexibleJointArm(ArmSpec),
     /// The same arm on rapier3d, optionally carrying a flexible payload.
-    #[serde(rename = "rapier.flexible_joint_arm")]
-    RapierFlexibleJointArm(RapierArmSpec),
+    "rapier.flexible_joint_arm" => RapierFlexibleJointArm(RapierArmSpec),
     /// A planar arm of flexible (lumped Euler–Bernoulli) links on rapier3d.
-    #[serde(rename = "rapier.flexible_link_arm")]
-    RapierFlexibleLinkArm(models::plant::rapier::FlexibleLinkArmParams),
+    "rapier.flexible_link_arm" => RapierFlexibleLinkArm(FlexibleLinkArmParams),
     /// An FMI 2.0 co-simulation FMU, its variables mapped to ports.
-    Fmu(FmuPlantSpec),
+    "fmu" => Fmu(FmuPlantSpec),
+}
+
+impl PlantSpec {
+    /// The number of joints: of the robot, of the links, or of the FMU's
+    /// input elements.
+    pub fn joints(&self) -> usize {
+        self.kind().joints()
+    }
+
+    /// The rigid-arm model of the plant, where it has one ([`Kind::arm`]).
+    pub fn arm(&self) -> Option<ArmSpec> {
+        self.kind().arm()
+    }
+
+    /// The robot that model-based controllers compensate with
+    /// ([`Kind::nominal_robot`]).
+    pub fn nominal_robot(&self) -> Option<Robot> {
+        self.kind().nominal_robot()
+    }
+
+    /// The plant ([`Kind::build`]).
+    ///
+    /// # Errors
+    ///
+    /// A parameter the model refuses, at its field of `[plant]`.
+    pub fn build(&self, robot: Option<Robot>) -> Result<Box<dyn Plant>, Problem> {
+        self.kind().build(robot)
+    }
 }
 
 /// `[plant] kind = "fmu"`: an FMU as the plant.
@@ -129,84 +216,6 @@ impl RapierArmSpec {
     }
 }
 
-impl PlantSpec {
-    /// The number of joints: of the robot, of the links, or of the FMU's
-    /// input elements.
-    pub fn joints(&self) -> usize {
-        match self {
-            PlantSpec::FlexibleJoint(_) => 1,
-            PlantSpec::FlexibleJointArm(arm) => arm.robot.robot().dof(),
-            PlantSpec::RapierFlexibleJointArm(arm) => arm.robot.robot().dof(),
-            PlantSpec::RapierFlexibleLinkArm(arm) => arm.links.len(),
-            PlantSpec::Fmu(fmu) => fmu.inputs.values().map(Vec::len).sum(),
-        }
-    }
-
-    /// The plant, one of settle's own models (every kind but an FMU), its
-    /// arm's robot replaced by `robot` where given (a scenario's model error).
-    ///
-    /// # Errors
-    ///
-    /// A parameter the model refuses, at its field of `[plant]`.
-    pub fn build(&self, robot: Option<Robot>) -> Result<Box<dyn Plant>, Problem> {
-        fn boxed(plant: impl Plant + 'static) -> Box<dyn Plant> {
-            Box::new(plant)
-        }
-        match self {
-            PlantSpec::FlexibleJoint(p) => FlexibleJoint::new(p.clone()).map(boxed),
-            PlantSpec::FlexibleJointArm(arm) => {
-                FlexibleJointArm::new(&robot.unwrap_or_else(|| arm.robot()), &arm.initial_q_rad)
-                    .map(|p| boxed(p.with_tool_offset(arm.tool_m)))
-            }
-            PlantSpec::RapierFlexibleJointArm(arm) => {
-                let mut params = arm.params();
-                params.robot = robot.unwrap_or(params.robot);
-                RapierFlexibleJointArm::new(&params).map(boxed)
-            }
-            PlantSpec::RapierFlexibleLinkArm(arm) => RapierFlexibleLinkArm::new(arm).map(boxed),
-            PlantSpec::Fmu(_) => {
-                return Err(Problem::new(
-                    "plant.kind",
-                    "an FMU is not one of settle's own models",
-                    "flexible_joint, flexible_joint_arm, rapier.flexible_joint_arm or \
-                     rapier.flexible_link_arm",
-                ));
-            }
-        }
-        .map_err(at_plant)
-    }
-
-    /// The rigid-arm model of the plant, where it has one: what model-based
-    /// controllers compensate with and the inverse kinematics of a path uses.
-    pub fn arm(&self) -> Option<ArmSpec> {
-        match self {
-            PlantSpec::FlexibleJointArm(arm) => Some(arm.clone()),
-            PlantSpec::RapierFlexibleJointArm(arm) => Some(arm.arm()),
-            PlantSpec::FlexibleJoint(_)
-            | PlantSpec::RapierFlexibleLinkArm(_)
-            | PlantSpec::Fmu(_) => None,
-        }
-    }
-
-    /// The robot that model-based controllers compensate with: the arm's
-    /// rigid model and, on a rapier arm, the payload's mass held rigidly
-    /// at its relaxed position — what an industrial controller is told of
-    /// the payload it carries. Gravity pulls the mass straight down off that
-    /// position, which leaves every gravity torque exact at rest.
-    pub fn nominal_robot(&self) -> Option<Robot> {
-        let mut robot = self.arm()?.robot();
-        if let PlantSpec::RapierFlexibleJointArm(RapierArmSpec {
-            payload: Some(payload),
-            ..
-        }) = self
-            && let Some(last) = robot.joints.last_mut()
-        {
-            last.link = last.link.with_point_mass(payload.mass_kg, payload.offset_m);
-        }
-        Some(robot)
-    }
-}
-
 /// `[plant] kind = "flexible_joint_arm"`: a robot preset in Spong's model.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -268,33 +277,6 @@ impl ArmSpec {
     }
 }
 
-impl Kinded for PlantSpec {
-    const SECTION: &'static str = "plant";
-    const KINDS: &'static [&'static str] = &[
-        "flexible_joint",
-        "flexible_joint_arm",
-        "rapier.flexible_joint_arm",
-        "rapier.flexible_link_arm",
-        "fmu",
-    ];
-    fn from_kind(kind: &str, table: ValueDeserializer<'_>) -> Result<Self, toml::de::Error> {
-        match kind {
-            "flexible_joint" => Deserialize::deserialize(table).map(PlantSpec::FlexibleJoint),
-            "flexible_joint_arm" => {
-                Deserialize::deserialize(table).map(PlantSpec::FlexibleJointArm)
-            }
-            "rapier.flexible_joint_arm" => {
-                Deserialize::deserialize(table).map(PlantSpec::RapierFlexibleJointArm)
-            }
-            "rapier.flexible_link_arm" => {
-                Deserialize::deserialize(table).map(PlantSpec::RapierFlexibleLinkArm)
-            }
-            "fmu" => Deserialize::deserialize(table).map(PlantSpec::Fmu),
-            _ => unreachable!("kind checked against KINDS"),
-        }
-    }
-}
-
 /// A parameter the model refused, at its field of `[plant]` (the models
 /// name the initial angles `initial_q`, the file `initial_q_rad`).
 fn at_plant(e: InvalidParameter) -> Problem {
@@ -308,4 +290,93 @@ fn at_plant(e: InvalidParameter) -> Problem {
         format!("{} is not allowed", e.value),
         e.allowed.trim_start_matches("must be "),
     )
+}
+
+fn boxed(plant: impl Plant + 'static) -> Box<dyn Plant> {
+    Box::new(plant)
+}
+
+impl Kind for FlexibleJointParams {
+    fn joints(&self) -> usize {
+        1
+    }
+
+    fn build(&self, _robot: Option<Robot>) -> Result<Box<dyn Plant>, Problem> {
+        FlexibleJoint::new(self.clone())
+            .map(boxed)
+            .map_err(at_plant)
+    }
+}
+
+impl Kind for ArmSpec {
+    fn joints(&self) -> usize {
+        self.robot.robot().dof()
+    }
+
+    fn arm(&self) -> Option<ArmSpec> {
+        Some(self.clone())
+    }
+
+    fn build(&self, robot: Option<Robot>) -> Result<Box<dyn Plant>, Problem> {
+        FlexibleJointArm::new(&robot.unwrap_or_else(|| self.robot()), &self.initial_q_rad)
+            .map(|p| boxed(p.with_tool_offset(self.tool_m)))
+            .map_err(at_plant)
+    }
+}
+
+impl Kind for RapierArmSpec {
+    fn joints(&self) -> usize {
+        self.robot.robot().dof()
+    }
+
+    fn arm(&self) -> Option<ArmSpec> {
+        Some(RapierArmSpec::arm(self))
+    }
+
+    /// The arm's rigid model with the payload's mass held rigidly at its
+    /// relaxed position — what an industrial controller is told of the
+    /// payload it carries. Gravity pulls the mass straight down off that
+    /// position, which leaves every gravity torque exact at rest.
+    fn nominal_robot(&self) -> Option<Robot> {
+        let mut robot = RapierArmSpec::arm(self).robot();
+        if let (Some(payload), Some(last)) = (&self.payload, robot.joints.last_mut()) {
+            last.link = last.link.with_point_mass(payload.mass_kg, payload.offset_m);
+        }
+        Some(robot)
+    }
+
+    fn build(&self, robot: Option<Robot>) -> Result<Box<dyn Plant>, Problem> {
+        let mut params = self.params();
+        params.robot = robot.unwrap_or(params.robot);
+        RapierFlexibleJointArm::new(&params)
+            .map(boxed)
+            .map_err(at_plant)
+    }
+}
+
+impl Kind for FlexibleLinkArmParams {
+    fn joints(&self) -> usize {
+        self.links.len()
+    }
+
+    fn build(&self, _robot: Option<Robot>) -> Result<Box<dyn Plant>, Problem> {
+        RapierFlexibleLinkArm::new(self)
+            .map(boxed)
+            .map_err(at_plant)
+    }
+}
+
+impl Kind for FmuPlantSpec {
+    fn joints(&self) -> usize {
+        self.inputs.values().map(Vec::len).sum()
+    }
+
+    fn build(&self, _robot: Option<Robot>) -> Result<Box<dyn Plant>, Problem> {
+        Err(Problem::new(
+            "plant.kind",
+            "an FMU is not one of settle's own models: the harness runs it",
+            "flexible_joint, flexible_joint_arm, rapier.flexible_joint_arm or \
+             rapier.flexible_link_arm",
+        ))
+    }
 }
