@@ -25,7 +25,6 @@ use crate::record::{SignalPath, topics};
 use crate::scenario::{PerJoint, Problem, Scenario};
 use crate::scoring::ScoringPlan;
 
-pub use controller::{nominal_gravity, read_network};
 pub use plant::model_plant;
 pub use reference::{arm_plan, plan_summary};
 
@@ -37,13 +36,6 @@ pub struct Built {
     pub scoring: ScoringPlan,
     /// The plan of a `planned` reference.
     pub plan: Option<Arc<ArmPlan>>,
-}
-
-impl Built {
-    /// The layouts of the per-tick topics, in [`crate::cosim::Frame`]'s order.
-    pub fn layouts(&self) -> [Layout; 6] {
-        recorded_layouts(&self.run)
-    }
 }
 
 /// Every component of a run of `scenario`, or the problems found making
@@ -182,17 +174,4 @@ pub fn recorded_layouts(run: &Run) -> [Layout; 6] {
         command,
         run.controller.internal_layout().clone(),
     ]
-}
-
-/// A problem at `path`.
-fn problem(
-    path: impl Into<String>,
-    message: impl Into<String>,
-    allowed: impl Into<String>,
-) -> Problem {
-    Problem {
-        path: path.into(),
-        message: message.into(),
-        allowed: allowed.into(),
-    }
 }

@@ -12,7 +12,7 @@ use models::port::Layout;
 use models::robot::Robot;
 use models::{Controller, Reference, ReferenceSample};
 
-use super::{clock, problem};
+use super::clock;
 use crate::scenario::{
     BacksteppingSpec, ControllerSpec, NetworkSpec, PerJoint, PlantSpec, Problem, Scenario,
 };
@@ -39,7 +39,7 @@ pub(super) fn controller(
             let gravity = match pd.gravity_compensation {
                 false => None,
                 true => Some(nominal_gravity(&scenario.plant).ok_or_else(|| {
-                    vec![problem(
+                    vec![Problem::new(
                         "controller.gravity_compensation",
                         "this plant has no rigid model to compensate gravity with",
                         "false",
@@ -65,7 +65,7 @@ pub(super) fn controller(
         ControllerSpec::Neuroadaptive(b) => {
             let model = nominal_arm(&scenario.plant)?;
             let missing = |table: &str| {
-                vec![problem(
+                vec![Problem::new(
                     "controller",
                     format!("missing table `[controller.{table}]`"),
                     "kappa1, kappa2, f1, f2, gamma1, gamma2",
@@ -83,7 +83,7 @@ pub(super) fn controller(
             };
             let network =
                 network(scenario, b.network.as_ref(), &model, reference).map_err(|message| {
-                    vec![problem(
+                    vec![Problem::new(
                         "controller.network",
                         message,
                         "a network file of `scenario train` for this arm, or settings to place one \
@@ -120,7 +120,7 @@ fn measured(
         .filter_map(
             |port| match outputs.ports().iter().find(|p| p.name == *port) {
                 Some(p) if p.len == joints => None,
-                Some(p) => Some(problem(
+                Some(p) => Some(Problem::new(
                     if fmu {
                         format!("plant.outputs.{port}")
                     } else {
@@ -129,12 +129,12 @@ fn measured(
                     format!("{} variables for {joints} joint(s)", p.len),
                     format!("one plant output per joint ({joints})"),
                 )),
-                None if fmu => Some(problem(
+                None if fmu => Some(Problem::new(
                     "plant.outputs",
                     format!("no `{port}`, which the controller measures"),
                     format!("`{port} = [\"<FMU output>\", …]`, one per joint"),
                 )),
-                None => Some(problem(
+                None => Some(Problem::new(
                     "controller.kind",
                     format!("the plant has no output `{port}`, which the controller measures"),
                     "a controller that measures what this plant outputs",
@@ -152,7 +152,7 @@ fn measured(
 /// The values of a per-joint setting at `path` for `joints` joints.
 fn per_joint(path: &str, value: &PerJoint, joints: usize) -> Result<Vec<f64>, Vec<Problem>> {
     value.for_joints(joints).ok_or_else(|| {
-        vec![problem(
+        vec![Problem::new(
             path,
             format!("{} values for {joints} joint(s)", value.0.len()),
             format!("one number, or an array of {joints}"),
@@ -164,7 +164,7 @@ fn per_joint(path: &str, value: &PerJoint, joints: usize) -> Result<Vec<f64>, Ve
 /// invert (a `[model_error]` changes the plant, not this).
 fn nominal_arm(plant: &PlantSpec) -> Result<Robot, Vec<Problem>> {
     plant.nominal_robot().ok_or_else(|| {
-        vec![problem(
+        vec![Problem::new(
             "controller.kind",
             "this plant has no arm model to invert",
             "an arm plant, e.g. plant kind = \"flexible_joint_arm\"",
@@ -235,7 +235,7 @@ fn network(
 }
 
 /// The network of a file `scenario train` wrote.
-pub fn read_network(path: &std::path::Path) -> Result<RbfNetwork, String> {
+fn read_network(path: &std::path::Path) -> Result<RbfNetwork, String> {
     let text = std::fs::read_to_string(path).map_err(|e| format!("{}: {e}", path.display()))?;
     serde_json::from_str::<Trained>(&text)
         .map(|trained| trained.network)
@@ -245,7 +245,7 @@ pub fn read_network(path: &std::path::Path) -> Result<RbfNetwork, String> {
 /// The gravity model a controller compensates with: the plant's nominal
 /// robot ([`PlantSpec::nominal_robot`]); `None` for a plant without one
 /// (the flexible-link arm, an FMU).
-pub fn nominal_gravity(plant: &PlantSpec) -> Option<GravityCompensation> {
+fn nominal_gravity(plant: &PlantSpec) -> Option<GravityCompensation> {
     if let PlantSpec::FlexibleJoint(p) = plant {
         return Some(GravityCompensation {
             stiffness_nm_per_rad: vec![p.stiffness_nm_per_rad],

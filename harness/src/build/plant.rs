@@ -3,7 +3,6 @@
 
 use models::Plant;
 
-use super::problem;
 use crate::fmu::FmuPlant;
 use crate::scenario::{ModelErrorSpec, PlantSpec, Problem, Scenario};
 
@@ -18,7 +17,7 @@ pub(super) fn plant(scenario: &Scenario) -> Result<Box<dyn Plant>, Vec<Problem>>
     let needed = plant.substeps_for(timing.step_s);
     if (timing.plant_substeps as usize) < needed {
         let substep = timing.step_s / f64::from(timing.plant_substeps);
-        return Err(vec![problem(
+        return Err(vec![Problem::new(
             "timing.plant_substeps",
             format!(
                 "{} substep(s) of {substep:.2e} s are too long for the plant's stiffest spring",
@@ -43,7 +42,7 @@ pub fn model_plant(
     let (PlantSpec::FlexibleJointArm(arm), Some(error)) = (spec, error) else {
         return match error {
             None => spec.build(None),
-            Some(_) => Err(problem(
+            Some(_) => Err(Problem::new(
                 "model_error",
                 "a model error applies to the Spong arm plant only",
                 "plant kind = \"flexible_joint_arm\", or remove [model_error]",
@@ -52,7 +51,7 @@ pub fn model_plant(
     };
     let robot = error.apply(arm.robot(), arm.tool_m)?;
     spec.build(Some(robot)).map_err(|p| {
-        problem(
+        Problem::new(
             "model_error",
             format!("makes `{}` {}", p.path, p.message),
             format!("settings that leave the plant a valid robot: {}", p.allowed),

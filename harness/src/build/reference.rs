@@ -13,7 +13,6 @@ use models::shaping::apply::{
     zero_time_delay,
 };
 
-use super::problem;
 use crate::scenario::{
     PathSpec, PlantSpec, Problem, ReferenceKind, ReferenceSpec, Scenario, ShapingMethod,
     ShapingSpace,
@@ -40,7 +39,7 @@ pub(super) fn reference(
         return Ok((Box::new(reference), Some(plan)));
     }
     let profile = shaped_profile(spec).map_err(|message| {
-        vec![problem(
+        vec![Problem::new(
             "reference.shaper",
             message,
             "a shaper that can be designed and applied to this motion",
@@ -57,7 +56,7 @@ pub(super) fn reference(
         ));
     };
     let line = line(&scenario.plant, path, spec.start_s, profile).map_err(|message| {
-        vec![problem(
+        vec![Problem::new(
             "reference.path",
             message,
             "a line the arm reaches all along, from its initial angles",
@@ -70,7 +69,7 @@ pub(super) fn reference(
     Ok(match joint_shaper {
         Some(shaping) => {
             let shaper = shaping.design().map_err(|e| {
-                vec![problem(
+                vec![Problem::new(
                     "reference.shaper",
                     e.to_string(),
                     "a shaper that can be designed",
@@ -98,7 +97,7 @@ pub fn arm_plan(scenario: &Scenario) -> Result<Arc<ArmPlan>, Problem> {
     let (Some(task), Some(arm), Some(from), Some(to)) =
         (&scenario.plan, scenario.plant.arm(), &r.from, &r.to)
     else {
-        return Err(problem(
+        return Err(Problem::new(
             "reference",
             "a planned reference needs an arm plant, a [plan], `from` and `to`",
             "plant kind = \"flexible_joint_arm\" with a [plan] table",
@@ -111,7 +110,7 @@ pub fn arm_plan(scenario: &Scenario) -> Result<Arc<ArmPlan>, Problem> {
                 "from" | "to" => format!("reference.{}", e.field),
                 field => format!("plan.{field}"),
             };
-            problem(field, e.message, e.allowed)
+            Problem::new(field, e.message, e.allowed)
         })
 }
 
