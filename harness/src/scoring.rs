@@ -123,14 +123,22 @@ impl ScoringPlan {
         })
     }
 
-    /// The `/metrics` message of a run scored `scores`.
+    /// The `/metrics` message of a run scored `scores`
+    /// ([`crate::record::schema::metrics`]): the scores that are defined
+    /// (finite), and every score's unit.
     pub fn message(&self, scores: &Scores, outcome: &Outcome) -> Value {
-        let (metrics, units) = scores_json(scores);
+        let (_, units) = scores_json(scores);
+        let metrics = scores
+            .named()
+            .into_iter()
+            .filter(|(_, v, _)| v.is_finite())
+            .map(|(n, v, _)| (n.to_string(), json!(v)))
+            .collect();
         json!({
             "signal": self.signal,
-            "target": self.target,
+            "target": self.target.to_string(),
             "outcome": if matches!(outcome, Outcome::Completed) { "completed" } else { "failed" },
-            "metrics": metrics,
+            "metrics": Value::Object(metrics),
             "units": units,
         })
     }

@@ -235,3 +235,51 @@ fn the_independent_checker_rejects_a_protobuf_message_its_schema_does_not_descri
     );
     assert!(errors.contains("does not define"), "{errors}");
 }
+
+/// Whether every property of the JSON schema `schema` (at `path`) has
+/// exactly one `type`, a string, and every object its `properties`: what
+/// the JSON-schema parsers of Foxglove and Lichtblick need. The offences.
+fn viewer_readable(schema: &serde_json::Value, path: &str) -> Vec<String> {
+    let mut offences = Vec::new();
+    match schema.get("type") {
+        Some(serde_json::Value::String(kind)) => {
+            if kind == "object" {
+                match schema.get("properties").and_then(|p| p.as_object()) {
+                    Some(properties) => {
+                        for (name, property) in properties {
+                            offences.extend(viewer_readable(property, &format!("{path}.{name}")));
+                        }
+                    }
+                    None => offences.push(format!("{path}: an object without properties")),
+                }
+            }
+        }
+        other => offences.push(format!("{path}: type {other:?}, not one type")),
+    }
+    offences
+}
+
+#[test]
+fn every_json_schema_gives_each_property_one_type_and_each_object_its_properties() {
+    let w = Workdir::new();
+    w.write("s.toml", BASE);
+    assert_exit(&w.scenario(&["run", "s.toml", "--out", "run.mcap"]), 0);
+    let bytes = std::fs::read(w.path().join("run.mcap")).unwrap();
+    let summary = mcap::Summary::read(&bytes).unwrap().unwrap();
+    let json_schemas: Vec<_> = summary
+        .schemas
+        .values()
+        .filter(|s| s.encoding == "jsonschema")
+        .collect();
+    assert!(!json_schemas.is_empty());
+    for schema in json_schemas {
+        let document: serde_json::Value = serde_json::from_slice(&schema.data).unwrap();
+        let offences = viewer_readable(&document, &schema.name);
+        assert!(offences.is_empty(), "{offences:#?}");
+    }
+    // The scores message holds no null: an undefined score is left out.
+    let metrics = &payloads(&w.path().join("run.mcap"))["/metrics"][0].1;
+    let message: serde_json::Value = serde_json::from_slice(metrics).unwrap();
+    assert!(message["metrics"].as_object().unwrap().values().all(|v| v.is_number()), "{message}");
+    assert!(message["target"].is_string(), "{message}");
+}

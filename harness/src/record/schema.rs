@@ -9,6 +9,8 @@ use prost_types::field_descriptor_proto::{Label, Type};
 use prost_types::{DescriptorProto, FieldDescriptorProto, FileDescriptorProto, FileDescriptorSet};
 use serde_json::{Value, json};
 
+use crate::metrics::{SCORES, Score};
+
 /// The protobuf field number of a layout's `k`-th port (from 0).
 pub fn field_number(k: usize) -> u32 {
     u32::try_from(k + 1).expect("a layout of fewer than 2³² ports")
@@ -62,22 +64,34 @@ pub fn ports(layout: &Layout) -> BTreeMap<String, String> {
         .collect()
 }
 
-/// The `/metrics` message: the scores of the run, `null` where a score is
-/// not defined (a signal that never settles has no settling time).
+/// The `/metrics` message: the scores of the run, a score left out where it
+/// is not defined (a signal that never settles has no settling time).
+///
+/// Every property has exactly one `type` and every object its
+/// `properties`, the form the JSON-schema parsers of Foxglove and
+/// Lichtblick accept.
 pub fn metrics() -> Value {
+    let per_score = |property: fn(&Score) -> Value| -> Value {
+        Value::Object(SCORES.iter().map(|s| (s.name.to_string(), property(s))).collect())
+    };
     json!({
         "title": "settle.Metrics",
         "type": "object",
         "properties": {
             "signal": {"type": "string", "description": "the scored signal (plot path)"},
-            "target": {"type": ["string", "number"], "description": "what it should follow: a plot path or a constant"},
-            "outcome": {"enum": ["completed", "failed"]},
+            "target": {"type": "string", "description": "what it should follow: a plot path, or a constant written as a number"},
+            "outcome": {"type": "string", "enum": ["completed", "failed"]},
             "metrics": {
                 "type": "object",
-                "additionalProperties": {"type": ["number", "null"]},
-                "description": "score name → value; null = not defined"
+                "properties": per_score(|s| json!({"type": "number", "description": s.meaning})),
+                "additionalProperties": false,
+                "description": "score name → value; a score that is not defined is left out"
             },
-            "units": {"type": "object", "additionalProperties": {"type": "string"}}
+            "units": {
+                "type": "object",
+                "properties": per_score(|s| json!({"type": "string", "description": format!("the unit of {}", s.name)})),
+                "additionalProperties": false
+            }
         },
         "required": ["signal", "target", "outcome", "metrics", "units"],
         "additionalProperties": false
