@@ -8,6 +8,7 @@ use models::planning::{ArmPlan, Model, Planned};
 use models::reference::{
     CartesianLine, Profile, Quintic, ReferenceSample, RestToRest, SCurve, Step, Trapezoid,
 };
+use models::shaping::Shaper;
 use models::shaping::apply::{
     BoxedProfile, ModifiedZeroTimeDelay, Shaped, ShapedReference, TimeScaled, time_scales,
     zero_time_delay,
@@ -38,7 +39,17 @@ pub(super) fn reference(
         };
         return Ok((Box::new(reference), Some(plan)));
     }
-    let profile = shaped_profile(spec).map_err(|message| {
+    let shaper = match &spec.shaper {
+        Some(shaping) => Some(shaping.design().map_err(|e| {
+            vec![Problem::new(
+                "reference.shaper",
+                e.to_string(),
+                "a shaper that can be designed",
+            )]
+        })?),
+        None => None,
+    };
+    let profile = shaped_profile(spec, shaper.clone()).map_err(|message| {
         vec![Problem::new(
             "reference.shaper",
             message,
@@ -62,21 +73,12 @@ pub(super) fn reference(
             "a line the arm reaches all along, from its initial angles",
         )]
     })?;
-    let joint_shaper = spec
+    let joint_space = spec
         .shaper
         .as_ref()
-        .filter(|s| s.space == ShapingSpace::Joints);
-    Ok(match joint_shaper {
-        Some(shaping) => {
-            let shaper = shaping.design().map_err(|e| {
-                vec![Problem::new(
-                    "reference.shaper",
-                    e.to_string(),
-                    "a shaper that can be designed",
-                )]
-            })?;
-            (Box::new(ShapedReference::new(line, shaper)), None)
-        }
+        .is_some_and(|s| s.space == ShapingSpace::Joints);
+    Ok(match shaper.filter(|_| joint_space) {
+        Some(shaper) => (Box::new(ShapedReference::new(line, shaper)), None),
         None => (Box::new(line), None),
     })
 }
@@ -129,15 +131,15 @@ fn profile(spec: &ReferenceSpec) -> BoxedProfile {
     }
 }
 
-/// The profile of `spec`, shaped as its `[reference.shaper]` says when
-/// the shaper acts on the profile (a joint motion, or the arc length of a
-/// path); for joint-space shaping of a path, only the time scaling.
-fn shaped_profile(spec: &ReferenceSpec) -> Result<BoxedProfile, String> {
+/// The profile of `spec`, shaped by `shaper` (its `[reference.shaper]`,
+/// designed) as the table says when the shaper acts on the profile (a
+/// joint motion, or the arc length of a path); for joint-space shaping of
+/// a path, only the time scaling.
+fn shaped_profile(spec: &ReferenceSpec, shaper: Option<Shaper>) -> Result<BoxedProfile, String> {
     let base = profile(spec);
-    let Some(shaping) = &spec.shaper else {
+    let (Some(shaping), Some(shaper)) = (&spec.shaper, shaper) else {
         return Ok(base);
     };
-    let shaper = shaping.design().map_err(|e| e.to_string())?;
     let (delay, duration) = (shaper.delay_s(), base.duration_s());
     let too_long =
         || format!("the shaper's delay {delay:.4} s is not shorter than the motion's {duration} s");
