@@ -5,6 +5,7 @@
 //! | 0 | success |
 //! | 1 | a run failed (diverged, NaN, a component's error) |
 //! | 2 | bad input: a scenario file, an argument, an unreadable recording |
+//! | 130 | a run was interrupted by SIGINT or SIGTERM (its recording finished) |
 
 mod bless;
 mod check;
@@ -12,10 +13,13 @@ mod compare;
 mod fmu;
 mod gate;
 mod identify;
+mod interrupt;
 mod list;
 mod merge;
 mod metrics;
 mod plan;
+mod progress;
+mod recover;
 mod report;
 mod run;
 mod shaper;
@@ -26,6 +30,7 @@ use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
+use harness::record::{Cut, ReadError, Recording};
 
 /// Exit codes of `scenario`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord)]
@@ -36,6 +41,8 @@ pub enum Exit {
     RunFailed = 1,
     /// Bad input.
     BadInput = 2,
+    /// A run was interrupted (SIGINT or SIGTERM); its recording is complete.
+    Interrupted = 130,
 }
 
 /// Why a command could not do what it was asked: the message [`main`]
@@ -92,6 +99,9 @@ enum Command {
     Check(check::Args),
     /// Rescore a recorded run from the MCAP file alone.
     Metrics(metrics::Args),
+    /// Write what a recording cut short holds (its run killed) to a
+    /// complete, indexed MCAP file.
+    Recover(recover::Args),
     /// List the scenarios in `scenarios/` with their descriptions.
     List(list::Args),
     /// Design an input shaper (ZV, ZVD, EI, SI) and print its impulses.
@@ -139,6 +149,7 @@ pub fn main() -> ExitCode {
         Command::Run(args) => run::run(args),
         Command::Check(args) => check::run(args),
         Command::Metrics(args) => metrics::run(args),
+        Command::Recover(args) => recover::run(args),
         Command::List(args) => list::run(args),
         Command::Shaper(args) => shaper::run(args),
         Command::Plan(args) => plan::run(args),
@@ -158,6 +169,26 @@ pub fn main() -> ExitCode {
             eprintln!("{}", refusal.message);
             refusal.exit.into()
         }
+    }
+}
+
+/// Opens the recording at `path`, saying on standard error if it was cut
+/// short ([`warn_if_cut`]).
+fn open_recording(path: &Path) -> Result<Recording, ReadError> {
+    let recording = Recording::open(path)?;
+    warn_if_cut(path, recording.cut());
+    Ok(recording)
+}
+
+/// Says on standard error that the recording at `path` was cut short and is
+/// read up to its last complete chunk, if it was.
+fn warn_if_cut(path: &Path, cut: Option<&Cut>) {
+    if let Some(cut) = cut {
+        eprintln!(
+            "warning: {}: {cut}; read up to its last complete chunk \
+             (`scenario recover` writes that to a complete file)",
+            path.display()
+        );
     }
 }
 

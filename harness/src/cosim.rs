@@ -17,6 +17,7 @@
 //!     u  ← actuators.apply(u_hold, h)          // rate limit, then saturation
 //!     observer.frame(t_j; r, y, m, u_hold, u, internals, body poses)
 //!     if j = J: Completed
+//!     if a stop is requested: Interrupted { t_j }
 //!     repeat n times: plant.step(u, h/n)       // u held: zero-order hold
 //! ```
 //!
@@ -28,6 +29,8 @@ mod sensors;
 
 pub use actuators::{ActuatorChannel, Actuators};
 pub use sensors::{SensorChannel, Sensors};
+
+use std::sync::{Arc, OnceLock};
 
 use models::plant::Pose;
 use models::port::{Layout, Port, Signals};
@@ -95,6 +98,55 @@ pub enum Outcome {
         /// Why: NaN, divergence, a component's error, a recording error.
         reason: String,
     },
+    /// The run was asked to stop ([`Stop`]) and ended after the tick at
+    /// `t_s`.
+    Interrupted {
+        /// Simulation time of the last tick (s).
+        t_s: f64,
+        /// Who asked: the signal, or what else stopped it.
+        reason: String,
+    },
+}
+
+impl Outcome {
+    /// The outcome's name, as recorded: `completed`, `failed` or
+    /// `interrupted`.
+    pub fn status(&self) -> &'static str {
+        match self {
+            Outcome::Completed => "completed",
+            Outcome::Failed { .. } => "failed",
+            Outcome::Interrupted { .. } => "interrupted",
+        }
+    }
+
+    /// When and why the run ended before its duration, if it did.
+    pub fn early_end(&self) -> Option<(f64, &str)> {
+        match self {
+            Outcome::Completed => None,
+            Outcome::Failed { t_s, reason } | Outcome::Interrupted { t_s, reason } => {
+                Some((*t_s, reason))
+            }
+        }
+    }
+}
+
+/// A request to end a run early, shared between the master and whoever may
+/// make it (a signal handler on another thread): the master looks at it
+/// after each tick is recorded, and the first request's reason is kept.
+#[derive(Debug, Clone, Default)]
+pub struct Stop(Arc<OnceLock<String>>);
+
+impl Stop {
+    /// Asks the runs that share this stop to end at their next tick;
+    /// whether this was the first request.
+    pub fn request(&self, reason: impl Into<String>) -> bool {
+        self.0.set(reason.into()).is_ok()
+    }
+
+    /// Why a stop was requested, if it was.
+    pub fn requested(&self) -> Option<&str> {
+        self.0.get().map(String::as_str)
+    }
 }
 
 /// What the observer sees at each tick.
@@ -160,6 +212,29 @@ pub trait Observer {
     }
 }
 
+/// Observes nothing.
+impl Observer for () {
+    fn frame(&mut self, _: &Frame) -> Result<(), String> {
+        Ok(())
+    }
+    fn event(&mut self, _: u64, _: Level, _: &str) -> Result<(), String> {
+        Ok(())
+    }
+}
+
+/// An observer lent.
+impl<O: Observer + ?Sized> Observer for &mut O {
+    fn frame(&mut self, frame: &Frame) -> Result<(), String> {
+        (**self).frame(frame)
+    }
+    fn event(&mut self, t_ns: u64, level: Level, message: &str) -> Result<(), String> {
+        (**self).event(t_ns, level, message)
+    }
+    fn wants_poses(&self, t_ns: u64) -> bool {
+        (**self).wants_poses(t_ns)
+    }
+}
+
 /// Observers in sequence.
 impl<A: Observer, B: Observer> Observer for (A, B) {
     fn frame(&mut self, frame: &Frame) -> Result<(), String> {
@@ -202,6 +277,12 @@ struct Buffers {
 /// Runs `run` to its end or its failure, showing every tick to `observer`
 /// (the step order is in the module doc).
 pub fn simulate(run: &mut Run, observer: &mut dyn Observer) -> Outcome {
+    simulate_until(run, observer, &Stop::default())
+}
+
+/// [`simulate`], ending the run as [`Outcome::Interrupted`] after the
+/// first tick recorded once `stop` is requested.
+pub fn simulate_until(run: &mut Run, observer: &mut dyn Observer, stop: &Stop) -> Outcome {
     let clock = run.clock;
     let joints = run.reference.dim();
     let reference_layout = reference_layout(joints);
@@ -297,6 +378,13 @@ pub fn simulate(run: &mut Run, observer: &mut dyn Observer) -> Outcome {
         }
         if j == ticks {
             break;
+        }
+        if let Some(reason) = stop.requested() {
+            let _ = observer.event(t_ns, Level::Warning, &format!("run interrupted: {reason}"));
+            return Outcome::Interrupted {
+                t_s,
+                reason: reason.to_string(),
+            };
         }
         for _ in 0..clock.plant_substeps {
             if let Err(e) = run.plant.step(&b.applied, substep_s) {

@@ -57,7 +57,7 @@ pub use compare::{Comparison, ScoreCheck, TraceCheck, Verdict, allowed, compare,
 pub use snapshot::{Recorded, Score, Snapshot};
 pub use trace::{Deviation, MAX_POINTS, Trace};
 
-use crate::cosim::Outcome;
+use crate::cosim::Stop;
 use crate::record::ReadError;
 use crate::runner::{RunError, RunOptions, run_scenario};
 use crate::scenario::{self, ScenarioError};
@@ -177,15 +177,15 @@ pub fn rerun(file: &Path, runs_dir: &Path) -> Result<Rerun, GateError> {
     }
     let options = RunOptions {
         out: None,
-        seed: None,
         runs_dir: runs_dir.to_path_buf(),
+        stop: Stop::default(),
     };
-    let report = run_scenario(&scenario, file, &source, &options)?;
-    if let Outcome::Failed { t_s, reason } = report.outcome {
+    let report = run_scenario(&scenario, file, &source, &options, &mut ())?;
+    if let Some((t_s, reason)) = report.outcome.early_end() {
         return Err(GateError::RunFailed {
+            reason: reason.to_string(),
             name: report.name,
             t_s,
-            reason,
             recording: report.path,
         });
     }

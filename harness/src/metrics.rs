@@ -603,7 +603,6 @@ fn assert_same_len(reference: &[f64], other: &[f64], what: &str) {
     );
 }
 
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -1189,5 +1188,4 @@ mod tests {
         };
         score(&Traces::default(), &spec);
     }
-
 }

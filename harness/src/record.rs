@@ -25,7 +25,9 @@
 //! git revision, what is scored), a metadata record `outcome`, and the
 //! scenario file as an attachment. Chunks are zstd-compressed and closed
 //! every [`FLUSH_INTERVAL_NS`] of simulation time, so a run killed midway
-//! leaves a file readable up to the last flush.
+//! leaves a file readable up to the last flush: [`Recording::open`] reads
+//! such a file up to there, and `scenario recover` writes what it holds
+//! to a complete file.
 //!
 //! [`Recorder`] writes on the thread that calls it; `scenario run` records
 //! with a [`BackgroundRecorder`], which makes a [`Recorder`] on a thread of
@@ -34,6 +36,7 @@
 mod background;
 mod path;
 mod reader;
+mod salvage;
 mod scene;
 mod schema;
 mod wire;
@@ -42,6 +45,7 @@ mod writer;
 pub use background::BackgroundRecorder;
 pub use path::SignalPath;
 pub use reader::{ReadError, Recording};
+pub use salvage::{Cut, is_complete, salvage};
 pub use writer::{RecordError, Recorder, RunInfo, create_file, create_new_file, next_run_path};
 
 /// The recorded topics.

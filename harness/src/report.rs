@@ -23,13 +23,13 @@ pub use svg::{Plot, Series, Style};
 
 use crate::xml::escape;
 
-use crate::metrics::SCORES;
-use crate::table::number;
 use crate::gate::merge::{PERCENTILES, Report, merge};
 use crate::gate::sweep::{CaseResult, ShardResults};
+use crate::metrics::SCORES;
 use crate::record::{Recording, topics};
 use crate::runner::rescore;
 use crate::scenario::Target;
+use crate::table::number;
 
 /// At most this many samples after the reference's end go into the spectrum.
 pub const SPECTRUM_SAMPLES: usize = 4096;

@@ -4,7 +4,7 @@ use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
 use crate::build::{Built, build, plan_summary};
-use crate::cosim::{Outcome, simulate};
+use crate::cosim::{Observer, Outcome, Stop, simulate_until};
 use crate::metrics::{Scores, score};
 use crate::record::{
     BackgroundRecorder, ReadError, RecordError, Recording, RunInfo, create_file, next_run_path,
@@ -22,10 +22,10 @@ pub const SCORING_KEY: &str = "scoring";
 pub struct RunOptions {
     /// Where to record; a new numbered file under `runs_dir` if absent.
     pub out: Option<PathBuf>,
-    /// Overrides the scenario's seed.
-    pub seed: Option<u64>,
     /// Folder of numbered recordings.
     pub runs_dir: PathBuf,
+    /// Ends the run early, its recording finished, when requested.
+    pub stop: Stop,
 }
 
 /// What a run gave.
@@ -52,15 +52,6 @@ pub enum RunError {
     Record(#[from] RecordError),
 }
 
-/// Loads the scenario at `path` and runs it.
-pub fn run_file(path: &Path, options: &RunOptions) -> Result<RunReport, RunError> {
-    let (mut scenario, source) = scenario::read(path)?;
-    if let Some(seed) = options.seed {
-        scenario.seed = seed;
-    }
-    run_scenario(&scenario, path, &source, options)
-}
-
 /// Loads the scenario at `path` and builds its run without running it:
 /// every problem a run of it would be refused for.
 pub fn check_file(path: &Path) -> Result<Scenario, ScenarioError> {
@@ -70,12 +61,14 @@ pub fn check_file(path: &Path) -> Result<Scenario, ScenarioError> {
 }
 
 /// Runs a checked `scenario` read from `path` (text `source`), recording
-/// it; the scores are computed from the same traces that are recorded.
+/// it, `watcher` seeing each tick too; the scores are computed from the
+/// same traces that are recorded.
 pub fn run_scenario(
     scenario: &Scenario,
     path: &Path,
     source: &str,
     options: &RunOptions,
+    watcher: &mut dyn Observer,
 ) -> Result<RunReport, RunError> {
     let Built {
         mut run,
@@ -98,9 +91,9 @@ pub fn run_scenario(
         run.plant.bodies().to_vec(),
         info,
     );
-    let mut observers = (recorder, TraceCollector::new(&scoring));
-    let outcome = simulate(&mut run, &mut observers);
-    let (recorder, collector) = observers;
+    let mut observers = ((recorder, TraceCollector::new(&scoring)), watcher);
+    let outcome = simulate_until(&mut run, &mut observers, &options.stop);
+    let ((recorder, collector), _) = observers;
     let traces = collector.into_traces();
     let scores = score(&traces, &scoring.spec());
     let end_ns = traces.t_s.last().map_or(0, |t| (t * 1e9).round() as u64);

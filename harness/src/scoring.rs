@@ -37,11 +37,9 @@ impl ScoringPlan {
     /// `signal` (a recorded element); its motion would end at
     /// `unshaped_end_s` without shaping.
     pub fn of(scenario: &Scenario, run: &Run, signal: &SignalPath, unshaped_end_s: f64) -> Self {
-        let target = scenario
-            .score
-            .target
-            .clone()
-            .unwrap_or_else(|| Target::Signal(format!("{}.q[{}]", topics::REFERENCE, signal.index)));
+        let target = scenario.score.target.clone().unwrap_or_else(|| {
+            Target::Signal(format!("{}.q[{}]", topics::REFERENCE, signal.index))
+        });
         let effort_ports = run
             .controller
             .command_layout()
@@ -55,7 +53,7 @@ impl ScoringPlan {
             Target::Value(_) => None,
         }
         .filter(|p| p.topic == topics::REFERENCE && p.port == "q")
-            .map(|p| format!("{}.qddd[{}]", topics::REFERENCE, p.index));
+        .map(|p| format!("{}.qddd[{}]", topics::REFERENCE, p.index));
         ScoringPlan {
             signal: signal.to_string(),
             target,
@@ -84,7 +82,11 @@ impl ScoringPlan {
             Target::Signal(path) => Followed::Signal(parse(path)),
             Target::Value(v) => Followed::Value(*v),
         };
-        (parse(&self.signal), target, self.target_jerk.as_deref().map(parse))
+        (
+            parse(&self.signal),
+            target,
+            self.target_jerk.as_deref().map(parse),
+        )
     }
 
     /// The traces of the plan from recording `recording`.
@@ -137,7 +139,7 @@ impl ScoringPlan {
         json!({
             "signal": self.signal,
             "target": self.target.to_string(),
-            "outcome": if matches!(outcome, Outcome::Completed) { "completed" } else { "failed" },
+            "outcome": outcome.status(),
             "metrics": Value::Object(metrics),
             "units": units,
         })

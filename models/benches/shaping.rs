@@ -20,8 +20,12 @@ fn design(c: &mut Criterion) {
         samples: 50,
     };
     let mut group = c.benchmark_group("shaper_design");
-    group.bench_function("si_5_impulses_50_samples_pm20pct", |b| b.iter(|| si(black_box(&spec)).unwrap()));
-    group.bench_function("zvd_closed_form", |b| b.iter(|| zvd(black_box(mode)).unwrap()));
+    group.bench_function("si_5_impulses_50_samples_pm20pct", |b| {
+        b.iter(|| si(black_box(&spec)).unwrap())
+    });
+    group.bench_function("zvd_closed_form", |b| {
+        b.iter(|| zvd(black_box(mode)).unwrap())
+    });
     group.finish();
 }
 

@@ -9,7 +9,9 @@
 mod cartesian;
 mod profile;
 
-pub use cartesian::{CartesianLine, IK_TOLERANCE_M, ORIENTATION_ARM_M, inverse_kinematics, task_points};
+pub use cartesian::{
+    CartesianLine, IK_TOLERANCE_M, ORIENTATION_ARM_M, inverse_kinematics, task_points,
+};
 pub use profile::{Profile, Quintic, SCurve, Step, Trapezoid};
 
 /// The desired motion at one instant, per joint: position, velocity,

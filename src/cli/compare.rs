@@ -10,7 +10,7 @@
 
 use std::path::PathBuf;
 
-use super::{CommandOutcome, Exit, Refusal};
+use super::{CommandOutcome, Exit, Refusal, warn_if_cut};
 use harness::gate::{Recorded, Verdict, compare, report};
 
 /// Arguments of `scenario compare`.
@@ -31,6 +31,8 @@ pub fn run(args: Args) -> CommandOutcome {
     let (a, b) = Recorded::open(&args.a)
         .and_then(|a| Ok((a, Recorded::open(&args.b)?)))
         .map_err(Refusal::bad_input)?;
+    warn_if_cut(&args.a, a.cut.as_ref());
+    warn_if_cut(&args.b, b.cut.as_ref());
     let comparison = compare(&a.snapshot, &b);
     if args.json {
         println!("{}", report::comparison_json(&comparison));

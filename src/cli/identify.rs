@@ -6,8 +6,8 @@ use std::path::PathBuf;
 
 use models::shaping::identify::{free_vibration, free_vibration_modes};
 
-use super::{CommandOutcome, Exit, Refusal};
-use harness::record::{Recording, SignalPath};
+use super::{CommandOutcome, Exit, Refusal, open_recording};
+use harness::record::SignalPath;
 
 /// Arguments of `scenario identify`.
 #[derive(Debug, clap::Args)]
@@ -73,7 +73,7 @@ pub fn run(args: Args) -> CommandOutcome {
 
 fn identify(args: &Args) -> Result<serde_json::Value, String> {
     let path = SignalPath::parse(&args.signal)?;
-    let recording = Recording::open(&args.run).map_err(|e| e.to_string())?;
+    let recording = open_recording(&args.run).map_err(|e| e.to_string())?;
     let (t, y) = recording.series(&path).map_err(|e| e.to_string())?;
     let default_from = harness::runner::rescore(&recording)
         .map(|(plan, _)| plan.motion_end_s)

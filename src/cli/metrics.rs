@@ -2,8 +2,7 @@
 
 use std::path::PathBuf;
 
-use super::{CommandOutcome, Exit, Refusal};
-use harness::record::Recording;
+use super::{CommandOutcome, Exit, Refusal, open_recording};
 use harness::runner::rescore;
 use harness::scoring::scores_json;
 use harness::table::{Table, number};
@@ -20,7 +19,7 @@ pub struct Args {
 
 /// Rescores the run from the file alone and prints the scores.
 pub fn run(args: Args) -> CommandOutcome {
-    let (plan, scores) = Recording::open(&args.run)
+    let (plan, scores) = open_recording(&args.run)
         .and_then(|recording| rescore(&recording))
         .map_err(Refusal::bad_input)?;
     let named = scores.named();

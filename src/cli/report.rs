@@ -8,7 +8,7 @@
 
 use std::path::{Path, PathBuf};
 
-use super::{CommandOutcome, Exit, Refusal};
+use super::{CommandOutcome, Exit, Refusal, warn_if_cut};
 use harness::report::{Input, write};
 
 /// Where reports go by default, relative to the working directory.
@@ -28,6 +28,9 @@ pub struct Args {
 /// Writes the report and prints the files written.
 pub fn run(args: Args) -> CommandOutcome {
     let written = Input::read(&args.input).and_then(|input| {
+        if let Input::Run(recording) = &input {
+            warn_if_cut(&args.input, recording.cut());
+        }
         let dir = args
             .out
             .clone()

@@ -1,11 +1,13 @@
 //! `scenario run [SCENARIO...] [--out FILE] [--seed N]`.
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
+use super::interrupt::on_signals;
+use super::progress::Progress;
 use super::{CommandOutcome, Exit, Refusal, scenario_files};
 use harness::cosim::Outcome;
 use harness::metrics::SCORES;
-use harness::runner::{RunError, RunOptions, RunReport, run_file};
+use harness::runner::{RunError, RunOptions, RunReport, run_scenario};
 use harness::scoring::scores_json;
 use harness::table::{Table, number};
 
@@ -47,8 +49,8 @@ pub fn run(args: Args) -> CommandOutcome {
     }
     let options = RunOptions {
         out: args.out,
-        seed: args.seed,
         runs_dir: args.runs_dir,
+        stop: on_signals(),
     };
     let shown: Vec<&str> = SCORES.iter().filter(|s| s.shown).map(|s| s.name).collect();
     let mut header = vec!["scenario", "outcome"];
@@ -57,7 +59,10 @@ pub fn run(args: Args) -> CommandOutcome {
     let mut recordings = Vec::new();
     let mut exit = Exit::Ok;
     for file in &files {
-        match run_file(file, &options) {
+        if options.stop.requested().is_some() {
+            break;
+        }
+        match run_file(file, args.seed, &options) {
             Ok(report) => {
                 let outcome = match &report.outcome {
                     Outcome::Completed => "completed".to_string(),
@@ -65,6 +70,14 @@ pub fn run(args: Args) -> CommandOutcome {
                         eprintln!("{}: run failed at t = {t_s} s: {reason}", report.name);
                         exit = exit.max(Exit::RunFailed);
                         "FAILED".to_string()
+                    }
+                    Outcome::Interrupted { t_s, reason } => {
+                        eprintln!(
+                            "{}: run interrupted at t = {t_s} s by {reason}",
+                            report.name
+                        );
+                        exit = exit.max(Exit::Interrupted);
+                        "INTERRUPTED".to_string()
                     }
                 };
                 let named = report.scores.named();
@@ -100,19 +113,28 @@ pub fn run(args: Args) -> CommandOutcome {
     Ok(exit)
 }
 
+/// Loads the scenario at `path` and runs it (with `seed` in place of its
+/// own, if given), a progress bar showing on a terminal.
+fn run_file(path: &Path, seed: Option<u64>, options: &RunOptions) -> Result<RunReport, RunError> {
+    let (mut scenario, source) = harness::scenario::read(path)?;
+    if let Some(seed) = seed {
+        scenario.seed = seed;
+    }
+    let mut progress = Progress::new(&scenario.name, scenario.duration_s);
+    run_scenario(&scenario, path, &source, options, &mut progress)
+}
+
 /// One run as a JSON object.
 fn report_json(report: &RunReport) -> serde_json::Value {
     let (metrics, _) = scores_json(&report.scores);
-    let (outcome, failure) = match &report.outcome {
-        Outcome::Completed => ("completed", serde_json::Value::Null),
-        Outcome::Failed { t_s, reason } => {
-            ("failed", serde_json::json!({"t_s": t_s, "reason": reason}))
-        }
-    };
+    let failure = report.outcome.early_end().map_or(
+        serde_json::Value::Null,
+        |(t_s, reason)| serde_json::json!({"t_s": t_s, "reason": reason}),
+    );
     serde_json::json!({
         "scenario": report.name,
         "file": report.path.display().to_string(),
-        "outcome": outcome,
+        "outcome": report.outcome.status(),
         "failure": failure,
         "metrics": metrics,
     })

@@ -8,8 +8,8 @@ use std::path::PathBuf;
 use models::control::{Placement, Trained, TrainingOptions, augmented_state, train};
 use models::reference::ReferenceSample;
 
-use super::{CommandOutcome, Exit, Refusal};
-use harness::record::{Recording, topics};
+use super::{CommandOutcome, Exit, Refusal, open_recording};
+use harness::record::topics;
 
 /// Arguments of `scenario train`.
 #[derive(Debug, clap::Args)]
@@ -91,7 +91,7 @@ pub fn run(args: Args) -> CommandOutcome {
 /// The augmented states of the recording, in time order, and the network
 /// placed on them.
 fn place(args: &Args) -> Result<Trained, String> {
-    let recording = Recording::open(&args.run).map_err(|e| e.to_string())?;
+    let recording = open_recording(&args.run).map_err(|e| e.to_string())?;
     let series = |topic: &str, port: &str| {
         recording
             .vectors(topic, port)

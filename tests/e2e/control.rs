@@ -135,8 +135,14 @@ fn with_noisy_quantized_sensors_neuroadaptive_backstepping_still_beats_every_bas
         })
         .collect();
     let [pd, ct, bs, nn] = [0, 1, 2, 3].map(|i| rms_from(&runs[i], 0.95));
-    assert!(nn * 2.0 <= bs, "neuroadaptive {nn:e} vs backstepping {bs:e}");
-    assert!(nn < pd && nn < ct, "neuroadaptive {nn:e} vs PD {pd:e}, CT {ct:e}");
+    assert!(
+        nn * 2.0 <= bs,
+        "neuroadaptive {nn:e} vs backstepping {bs:e}"
+    );
+    assert!(
+        nn < pd && nn < ct,
+        "neuroadaptive {nn:e} vs PD {pd:e}, CT {ct:e}"
+    );
     let clean = run(&w, &committed("ur16e", "nn", "mismatch"), "clean_nn");
     for port in ["w1_norm", "w2_norm"] {
         let (noisy, quiet) = (max_internal(&runs[3], port), max_internal(&clean, port));

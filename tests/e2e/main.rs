@@ -167,6 +167,52 @@ pub fn python_report(file: &Path, truncated: bool) -> (serde_json::Value, Option
     (report, output.status.code())
 }
 
+/// The reports of the Node checker (`tests/node/check_mcap.mjs`: @mcap/core's
+/// indexed reader and protobufjs) on `files`, one per file, and its exit
+/// status. Its packages are installed from the lockfile first, unless they
+/// are already.
+pub fn node_check(files: &[PathBuf]) -> (Vec<serde_json::Value>, Option<i32>) {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/node");
+    install_node_packages(&dir);
+    let output = Command::new("node")
+        .arg(dir.join("check_mcap.mjs"))
+        .args(files)
+        .output()
+        .expect("running node (the Node check needs Node.js: apt-get install nodejs npm)");
+    let (out, err) = text(&output);
+    let reports = out
+        .lines()
+        .map(|line| {
+            serde_json::from_str(line)
+                .unwrap_or_else(|e| panic!("check_mcap.mjs printed no JSON ({e}):\n{out}\n{err}"))
+        })
+        .collect();
+    (reports, output.status.code())
+}
+
+/// `npm ci` in `dir`, if its installed packages are missing or older than
+/// its lockfile.
+fn install_node_packages(dir: &Path) {
+    static INSTALL: std::sync::Mutex<()> = std::sync::Mutex::new(());
+    let _one_at_a_time = INSTALL.lock().unwrap_or_else(|e| e.into_inner());
+    let modified = |p: PathBuf| std::fs::metadata(p).and_then(|m| m.modified()).ok();
+    let installed = modified(dir.join("node_modules/.package-lock.json"));
+    if installed.is_some() && installed >= modified(dir.join("package-lock.json")) {
+        return;
+    }
+    let output = Command::new("npm")
+        .args(["ci", "--no-audit", "--no-fund"])
+        .current_dir(dir)
+        .output()
+        .expect("running npm (the Node check needs Node.js and npm: apt-get install nodejs npm)");
+    let (out, err) = text(&output);
+    assert!(
+        output.status.success(),
+        "npm ci in {}:\n{out}\n{err}",
+        dir.display()
+    );
+}
+
 /// The one JSON object a command printed on stdout.
 pub fn json(output: &Output) -> serde_json::Value {
     serde_json::from_str(text(output).0.trim())

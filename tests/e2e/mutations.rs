@@ -221,7 +221,7 @@ fn no_mutation_of_a_bundled_scenario_panics_and_every_refusal_is_located() {
     let seed = std::env::var("SETTLE_MUTATION_SEED")
         .ok()
         .and_then(|s| s.parse().ok())
-        .unwrap_or(0x5e77_1e);
+        .unwrap_or(0x005e_771e);
     let config = Config {
         cases,
         failure_persistence: None,

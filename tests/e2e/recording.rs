@@ -3,7 +3,7 @@
 use foxglove::messages::{FrameTransforms, SceneUpdate};
 use foxglove::{Decode, Encode};
 
-use crate::{BASE, Workdir, assert_exit, payloads, python_check, python_report};
+use crate::{BASE, Workdir, assert_exit, json, payloads, python_check, python_report, text};
 
 #[test]
 fn every_message_decodes_and_validates_against_its_schema_in_python() {
@@ -95,29 +95,40 @@ fn the_same_scenario_and_seed_give_identical_payloads() {
     assert_eq!(a["/reference"], c["/reference"]);
 }
 
-#[test]
-fn a_run_killed_midway_leaves_a_readable_file() {
-    let w = Workdir::new();
-    let long = BASE.replace("duration_s = 1.0", "duration_s = 100000.0");
-    w.write("long.toml", &long);
-    let file = w.path().join("killed.mcap");
+/// A run of [`BASE`] lasting 10⁵ s, recording to `out` in `w` (with
+/// `extra` arguments, its output piped), once it has written 400 kB.
+fn long_run(w: &Workdir, out: &str, extra: &[&str]) -> std::process::Child {
+    w.write(
+        "long.toml",
+        &BASE.replace("duration_s = 1.0", "duration_s = 100000.0"),
+    );
     let mut child = w
-        .command(&["run", "long.toml", "--out", "killed.mcap"])
+        .command(&[&["run", "long.toml", "--out", out], extra].concat())
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
         .spawn()
         .unwrap();
-    // Wait until several chunks have been flushed, then kill without warning.
     let deadline = std::time::Instant::now() + std::time::Duration::from_secs(60);
-    while std::fs::metadata(&file).map_or(0, |m| m.len()) < 400_000 {
+    while std::fs::metadata(w.path().join(out)).map_or(0, |m| m.len()) < 400_000 {
         assert!(
             std::time::Instant::now() < deadline,
             "the run wrote too little"
         );
         assert!(
             child.try_wait().unwrap().is_none(),
-            "the run ended before it was killed"
+            "the run ended before it was stopped"
         );
         std::thread::sleep(std::time::Duration::from_millis(20));
     }
+    child
+}
+
+#[test]
+fn a_run_killed_midway_leaves_a_readable_file() {
+    let w = Workdir::new();
+    let file = w.path().join("killed.mcap");
+    // Kill without warning once several chunks have been flushed.
+    let mut child = long_run(&w, "killed.mcap", &[]);
     child.kill().unwrap();
     child.wait().unwrap();
     let report = python_check(&file, true);
@@ -126,6 +137,133 @@ fn a_run_killed_midway_leaves_a_readable_file() {
     // At least one flush interval (0.25 s = 250 ticks) was recorded whole.
     assert!(states >= 250, "{report:#}");
     assert_eq!(report["metadata"]["scenario"]["name"], "e2e");
+
+    // Recovered: a complete file of every message the stream reader found,
+    // and an `outcome` that says where the recording ends.
+    let recovered = w.scenario(&["recover", "killed.mcap", "--out", "recovered.mcap"]);
+    assert_exit(&recovered, 0);
+    let whole = python_check(&w.path().join("recovered.mcap"), false);
+    assert_eq!(whole["truncated"], false);
+    assert_eq!(whole["topics"], report["topics"], "{whole:#}");
+    let outcome = &whole["metadata"]["outcome"];
+    assert_eq!(outcome["status"], "interrupted", "{outcome:#}");
+    let t_last: f64 = outcome["t_s"].as_str().unwrap().parse().unwrap();
+    assert_eq!((t_last * 1e3).round() as u64 + 1, states);
+
+    // What was recovered is, message for message, the start of the same
+    // run left to finish at that time.
+    w.write(
+        "until.toml",
+        &BASE.replace("duration_s = 1.0", &format!("duration_s = {t_last}")),
+    );
+    assert_exit(
+        &w.scenario(&["run", "until.toml", "--out", "until.mcap"]),
+        0,
+    );
+    let mut complete = payloads(&w.path().join("until.mcap"));
+    complete.remove("/metrics");
+    assert_eq!(payloads(&w.path().join("recovered.mcap")), complete);
+
+    // Rescoring reads the cut file up to its last chunk, says so, and
+    // scores it as the recovered one.
+    let cut = w.scenario(&["metrics", "killed.mcap", "--json"]);
+    assert_exit(&cut, 0);
+    let (_, warning) = text(&cut);
+    assert!(
+        warning.contains("killed.mcap: cut short after byte"),
+        "{warning}"
+    );
+    let rescored = w.scenario(&["metrics", "recovered.mcap", "--json"]);
+    assert_eq!(json(&cut)["metrics"], json(&rescored)["metrics"]);
+    assert!(text(&rescored).1.is_empty(), "{}", text(&rescored).1);
+
+    // The input is never overwritten, and a complete file is left alone.
+    let again = w.scenario(&["recover", "killed.mcap", "--out", "recovered.mcap"]);
+    assert_exit(&again, 2);
+    assert!(
+        text(&again).1.contains("recovered.mcap exists"),
+        "{}",
+        text(&again).1
+    );
+    let complete_file = w.scenario(&["recover", "until.mcap"]);
+    assert_exit(&complete_file, 0);
+    assert!(text(&complete_file).1.contains("nothing to recover"));
+    assert!(!w.path().join("until-recovered.mcap").exists());
+}
+
+#[test]
+fn sigint_ends_the_run_at_its_next_tick_and_finishes_the_file() {
+    let w = Workdir::new();
+    let file = w.path().join("stopped.mcap");
+    let child = long_run(&w, "stopped.mcap", &["--json"]);
+    let signal = std::process::Command::new("kill")
+        .args(["-INT", &child.id().to_string()])
+        .status()
+        .unwrap();
+    assert!(signal.success());
+    let output = child.wait_with_output().unwrap();
+    assert_exit(&output, 130);
+    let (out, err) = text(&output);
+    assert!(err.contains("e2e: run interrupted at t = "), "{err}");
+    let run: serde_json::Value = serde_json::from_str(out.trim()).unwrap();
+    assert_eq!(run["outcome"], "interrupted");
+    assert_eq!(run["failure"]["reason"], "SIGINT");
+
+    // A complete file (the seeking reader checks its summary), the
+    // interruption in its outcome and its scores.
+    let report = python_check(&file, false);
+    let outcome = &report["metadata"]["outcome"];
+    assert_eq!(outcome["status"], "interrupted", "{report:#}");
+    assert_eq!(outcome["reason"], "SIGINT");
+    let t_s: f64 = outcome["t_s"].as_str().unwrap().parse().unwrap();
+    assert_eq!(run["failure"]["t_s"].as_f64(), Some(t_s));
+    let ticks = report["topics"]["/plant/state"].as_u64().unwrap();
+    assert_eq!((t_s * 1e3).round() as u64 + 1, ticks);
+    assert_eq!(report["last"]["/metrics"]["outcome"], "interrupted");
+    let rescored = w.scenario(&["metrics", "stopped.mcap", "--json"]);
+    assert_exit(&rescored, 0);
+    assert_eq!(json(&rescored)["metrics"], run["metrics"]);
+}
+
+#[test]
+fn bundled_recordings_open_in_the_typescript_reader_with_protobufjs() {
+    let w = Workdir::new();
+    let scenarios = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios");
+    // A joint, an arm in 3D, a rapier arm with a payload, a plan, and a
+    // controller with internal signals: every channel settle records.
+    let names = [
+        "pd_step_flexible_joint",
+        "pd_ur16e_joint_move",
+        "rapier_ur16e_payload_zvd_zero_time_delay",
+        "plan_wafer_case1",
+        "ctrl_ur16e_nn_nominal",
+    ];
+    let mut files = Vec::new();
+    for name in names {
+        let scenario = scenarios.join(format!("{name}.toml"));
+        let out = format!("{name}.mcap");
+        assert_exit(
+            &w.scenario(&["run", scenario.to_str().unwrap(), "--out", &out]),
+            0,
+        );
+        files.push(w.path().join(out));
+    }
+    let (reports, status) = crate::node_check(&files);
+    assert_eq!(status, Some(0), "{reports:#?}");
+    for (report, file) in reports.iter().zip(&files) {
+        assert_eq!(report["errors"], serde_json::json!([]), "{report:#}");
+        let python = python_check(file, false);
+        assert_eq!(report["topics"], python["topics"], "{}", file.display());
+        assert_eq!(report["messages"], python["messages"]);
+        assert_eq!(
+            report["topic_read"]["count"],
+            python["topics"]["/plant/state"]
+        );
+        assert!(
+            report["window"]["count"].as_u64().unwrap() > 0,
+            "{report:#}"
+        );
+    }
 }
 
 /// A short UR16e move: a plant with a 3D picture.
@@ -280,6 +418,13 @@ fn every_json_schema_gives_each_property_one_type_and_each_object_its_properties
     // The scores message holds no null: an undefined score is left out.
     let metrics = &payloads(&w.path().join("run.mcap"))["/metrics"][0].1;
     let message: serde_json::Value = serde_json::from_slice(metrics).unwrap();
-    assert!(message["metrics"].as_object().unwrap().values().all(|v| v.is_number()), "{message}");
+    assert!(
+        message["metrics"]
+            .as_object()
+            .unwrap()
+            .values()
+            .all(|v| v.is_number()),
+        "{message}"
+    );
     assert!(message["target"].is_string(), "{message}");
 }

@@ -31,7 +31,9 @@ pub fn bundled(name: &str) -> Scenario {
 
 /// The run of `scenario`, built.
 pub fn built(scenario: &Scenario) -> Run {
-    build::build(scenario).expect("the bundled scenario builds").run
+    build::build(scenario)
+        .expect("the bundled scenario builds")
+        .run
 }
 
 pub fn info() -> RunInfo {

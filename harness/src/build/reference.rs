@@ -26,10 +26,11 @@ const DEFAULT_JERK_FRACTION: f64 = 0.25;
 /// How many points of a Cartesian line are checked to be within reach.
 const REACH_SAMPLES: usize = 200;
 
+/// A built reference, with its plan when it is planned.
+type BuiltReference = (Box<dyn Reference>, Option<Arc<ArmPlan>>);
+
 /// The reference of `scenario`, with its plan when it is planned.
-pub(super) fn reference(
-    scenario: &Scenario,
-) -> Result<(Box<dyn Reference>, Option<Arc<ArmPlan>>), Vec<Problem>> {
+pub(super) fn reference(scenario: &Scenario) -> Result<BuiltReference, Vec<Problem>> {
     let spec = &scenario.reference;
     if spec.kind == ReferenceKind::Planned {
         let plan = arm_plan(scenario).map_err(|p| vec![p])?;

@@ -19,8 +19,8 @@ use zip::write::SimpleFileOptions;
 
 use crate::scenario::{self, PlantSpec};
 
-pub use settle_plant::export::{INTERNAL_STEPS, PLANT_RESOURCE, ValueReferences};
 use crate::xml::escape;
+pub use settle_plant::export::{INTERNAL_STEPS, PLANT_RESOURCE, ValueReferences};
 
 /// The binary's file name as cargo builds it.
 pub const LIBRARY_FILE: &str = "libsettle_fmu.so";
@@ -106,7 +106,13 @@ fn described(path: &Path) -> Result<(String, String), String> {
     let (name, plant) = exportable_plant(path)?;
     let (resource, guid) = plant_resource(&plant)?;
     let built = crate::build::model_plant(&plant, None).map_err(|p| {
-        format!("{}: `{}`: {}; allowed: {}", path.display(), p.path, p.message, p.allowed)
+        format!(
+            "{}: `{}`: {}; allowed: {}",
+            path.display(),
+            p.path,
+            p.message,
+            p.allowed
+        )
     })?;
     Ok((model_description(&name, built.as_ref(), &guid), resource))
 }

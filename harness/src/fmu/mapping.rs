@@ -46,9 +46,18 @@ pub struct Mapping {
 /// An FMU that cannot be read, a backend that cannot run it, and every
 /// name that does not exist or does not fit, as problems at their fields.
 pub fn fit(spec: &FmuPlantSpec, fmu: &Path) -> Result<Mapping, Vec<Problem>> {
-    let field = if spec.file.is_some() { "plant.file" } else { "plant.export" };
-    let description = archive::read_description(fmu)
-        .map_err(|e| vec![problem(field, e.to_string(), "an FMI 2.0 co-simulation FMU")])?;
+    let field = if spec.file.is_some() {
+        "plant.file"
+    } else {
+        "plant.export"
+    };
+    let description = archive::read_description(fmu).map_err(|e| {
+        vec![problem(
+            field,
+            e.to_string(),
+            "an FMI 2.0 co-simulation FMU",
+        )]
+    })?;
     let mut problems = Vec::new();
     if spec.python.is_some() && spec.backend == FmuBackend::Native {
         problems.push(problem(

@@ -88,14 +88,20 @@ fn fmu_file(spec: &FmuPlantSpec) -> Result<(PathBuf, Option<tempfile::TempDir>),
                 .tempdir()
                 .map_err(|e| exported(format!("cannot make a folder for the exported FMU: {e}")))?;
             let fmu = dir.path().join("plant.fmu");
-            export::export_scenario(scenario, &fmu, export::Compression::Stored)
-                .map_err(|e| exported(format!("exporting the plant of {}: {e}", scenario.display())))?;
+            export::export_scenario(scenario, &fmu, export::Compression::Stored).map_err(|e| {
+                exported(format!(
+                    "exporting the plant of {}: {e}",
+                    scenario.display()
+                ))
+            })?;
             Ok((fmu, Some(dir)))
         }
         (None, None) => Err(Problem {
             path: "plant.file".into(),
             message: "give exactly one of `file` and `export`".into(),
-            allowed: "`file = \"X.fmu\"`, or `export = \"SCENARIO.toml\"` for that scenario's plant".into(),
+            allowed:
+                "`file = \"X.fmu\"`, or `export = \"SCENARIO.toml\"` for that scenario's plant"
+                    .into(),
         }),
     }
 }

@@ -3,9 +3,9 @@
 
 use std::path::PathBuf;
 
-use crate::metrics::{Better, better};
 use super::snapshot::{Recorded, Snapshot};
 use super::trace::Deviation;
+use crate::metrics::{Better, better};
 use crate::scenario::Tolerance;
 
 /// What the gate says of one score, of the trace or of a whole scenario.
@@ -325,6 +325,7 @@ mod tests {
             snapshot,
             tolerances: BTreeMap::from([("settling_time_s".to_string(), TOL)]),
             settling_band: 0.02,
+            cut: None,
         }
     }
 

@@ -7,10 +7,10 @@ use std::path::Path;
 use serde::Serialize;
 
 use super::GateError;
-use crate::metrics::{Better, better};
 use super::sweep::{CaseResult, ShardResults};
-use crate::table::{Table, number};
 use crate::metrics::Scores;
+use crate::metrics::{Better, better};
+use crate::table::{Table, number};
 
 /// The percentiles a [`ScoreDistribution`] gives, in percent.
 pub const PERCENTILES: [f64; 3] = [5.0, 50.0, 95.0];

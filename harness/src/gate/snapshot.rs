@@ -6,7 +6,7 @@ use std::path::{Path, PathBuf};
 
 use super::Trace;
 use crate::metrics::Scores;
-use crate::record::{ReadError, Recording, SignalPath};
+use crate::record::{Cut, ReadError, Recording, SignalPath};
 use crate::runner::rescore;
 use crate::scenario::Tolerance;
 
@@ -69,6 +69,8 @@ pub struct Recorded {
     pub tolerances: BTreeMap<String, Tolerance>,
     /// The scenario's settling band, which sets the trace's tolerance.
     pub settling_band: f64,
+    /// Where the file was cut short, if it was (read up to there).
+    pub cut: Option<Cut>,
 }
 
 impl Recorded {
@@ -100,6 +102,7 @@ impl Recorded {
             },
             tolerances,
             settling_band: plan.settling_band,
+            cut: recording.cut().cloned(),
         })
     }
 }

@@ -44,7 +44,7 @@ use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use super::{GateError, sha256_hex};
-use crate::cosim::Outcome;
+use crate::cosim::Stop;
 use crate::metrics::Scores;
 use crate::runner::{RunOptions, run_scenario};
 use crate::scenario::{self, Scenario};
@@ -353,18 +353,19 @@ impl Sweep {
             .collect::<Result<_, _>>()?;
         let options = RunOptions {
             out: None,
-            seed: None,
             runs_dir: dir.join("runs"),
+            stop: Stop::default(),
         };
         let results = mine
             .par_iter()
             .map(|(case, (text, scenario))| {
-                let report = run_scenario(scenario, &self.case_path(case), text, &options)?;
+                let report =
+                    run_scenario(scenario, &self.case_path(case), text, &options, &mut ())?;
                 progress();
-                let failure = match report.outcome {
-                    Outcome::Completed => None,
-                    Outcome::Failed { t_s, reason } => Some(format!("at t = {t_s} s: {reason}")),
-                };
+                let failure = report
+                    .outcome
+                    .early_end()
+                    .map(|(t_s, reason)| format!("at t = {t_s} s: {reason}"));
                 Ok(CaseResult {
                     case: case.index,
                     name: report.name,

@@ -310,7 +310,9 @@ mod tests {
     }
 
     fn built(name: &str) -> Run {
-        build::build(&bundled(name)).expect("the bundled scenario builds").run
+        build::build(&bundled(name))
+            .expect("the bundled scenario builds")
+            .run
     }
 
     fn info() -> RunInfo {

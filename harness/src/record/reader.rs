@@ -8,6 +8,7 @@ use prost_types::field_descriptor_proto::{Label, Type};
 use prost_types::{DescriptorProto, FieldDescriptorProto, FileDescriptorSet};
 use serde_json::Value;
 
+use super::salvage::{Cut, is_complete, salvage};
 use super::{SignalPath, wire};
 use crate::cosim::seconds;
 
@@ -45,15 +46,27 @@ pub struct Recording {
     path: PathBuf,
     bytes: Vec<u8>,
     metadata: BTreeMap<String, BTreeMap<String, String>>,
+    cut: Option<Cut>,
 }
 
 impl Recording {
-    /// Opens the recording at `path` and reads its metadata.
+    /// Opens the recording at `path` and reads its metadata; a recording
+    /// cut short (its run killed) is read up to its last complete chunk,
+    /// as [`salvage`] saves it, and says so in [`Recording::cut`].
     pub fn open(path: &Path) -> Result<Self, ReadError> {
         let bytes = std::fs::read(path).map_err(|source| ReadError::Io {
             path: path.to_path_buf(),
             source,
         })?;
+        let (bytes, cut) = if is_complete(&bytes) || !bytes.starts_with(mcap::MAGIC) {
+            (bytes, None)
+        } else {
+            let (repaired, cut) = salvage(&bytes).map_err(|message| ReadError::Content {
+                path: path.to_path_buf(),
+                message,
+            })?;
+            (repaired, Some(cut))
+        };
         let mcap_error = |source| ReadError::Mcap {
             path: path.to_path_buf(),
             source,
@@ -73,7 +86,20 @@ impl Recording {
             path: path.to_path_buf(),
             bytes,
             metadata,
+            cut,
         })
+    }
+
+    /// Where the file was cut short, if it was: what is read of it is what
+    /// was whole before the cut.
+    pub fn cut(&self) -> Option<&Cut> {
+        self.cut.as_ref()
+    }
+
+    /// The recording as read: the file's bytes, or those of the complete
+    /// MCAP saved from a file cut short.
+    pub fn bytes(&self) -> &[u8] {
+        &self.bytes
     }
 
     /// The file read.

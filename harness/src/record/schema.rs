@@ -72,7 +72,12 @@ pub fn ports(layout: &Layout) -> BTreeMap<String, String> {
 /// Lichtblick accept.
 pub fn metrics() -> Value {
     let per_score = |property: fn(&Score) -> Value| -> Value {
-        Value::Object(SCORES.iter().map(|s| (s.name.to_string(), property(s))).collect())
+        Value::Object(
+            SCORES
+                .iter()
+                .map(|s| (s.name.to_string(), property(s)))
+                .collect(),
+        )
     };
     json!({
         "title": "settle.Metrics",
@@ -80,7 +85,7 @@ pub fn metrics() -> Value {
         "properties": {
             "signal": {"type": "string", "description": "the scored signal (plot path)"},
             "target": {"type": "string", "description": "what it should follow: a plot path, or a constant written as a number"},
-            "outcome": {"type": "string", "enum": ["completed", "failed"]},
+            "outcome": {"type": "string", "enum": ["completed", "failed", "interrupted"]},
             "metrics": {
                 "type": "object",
                 "properties": per_score(|s| json!({"type": "number", "description": s.meaning})),

@@ -57,6 +57,21 @@ pub struct RunInfo {
     pub source_text: String,
 }
 
+/// Name of the metadata record that says how the run ended.
+pub(super) const OUTCOME: &str = "outcome";
+
+/// How settle writes MCAP: zstd chunks of at most 1 MiB, compressed at
+/// level 1 on the writing thread.
+pub(super) fn write_options() -> WriteOptions {
+    WriteOptions::new()
+        .compression(Some(Compression::Zstd))
+        .profile("")
+        .library(format!("settle {}", env!("CARGO_PKG_VERSION")))
+        .chunk_size(Some(1 << 20))
+        .compression_level(1)
+        .compression_threads(0)
+}
+
 /// Records a run to MCAP as an [`Observer`] of the master.
 pub struct Recorder<W: Write + Seek> {
     mcap: mcap::Writer<W>,
@@ -111,14 +126,7 @@ impl<W: Write + Seek> Recorder<W> {
         bodies: &[Body],
         info: &RunInfo,
     ) -> Result<Self, RecordError> {
-        let options = WriteOptions::new()
-            .compression(Some(Compression::Zstd))
-            .profile("")
-            .library(format!("settle {}", env!("CARGO_PKG_VERSION")))
-            .chunk_size(Some(1 << 20))
-            .compression_level(1)
-            .compression_threads(0);
-        let mut mcap = options.create(sink)?;
+        let mut mcap = write_options().create(sink)?;
         let titles = [
             "settle.Reference",
             "settle.PlantState",
@@ -180,19 +188,13 @@ impl<W: Write + Seek> Recorder<W> {
         outcome: &Outcome,
     ) -> Result<W, RecordError> {
         self.write_json(self.metrics, t_ns, metrics)?;
-        let mut record = BTreeMap::new();
-        match outcome {
-            Outcome::Completed => {
-                record.insert("status".to_string(), "completed".to_string());
-            }
-            Outcome::Failed { t_s, reason } => {
-                record.insert("status".into(), "failed".into());
-                record.insert("t_s".into(), t_s.to_string());
-                record.insert("reason".into(), reason.clone());
-            }
+        let mut record = BTreeMap::from([("status".to_string(), outcome.status().to_string())]);
+        if let Some((t_s, reason)) = outcome.early_end() {
+            record.insert("t_s".into(), t_s.to_string());
+            record.insert("reason".into(), reason.to_string());
         }
         self.mcap.write_metadata(&Metadata {
-            name: "outcome".into(),
+            name: OUTCOME.into(),
             metadata: record,
         })?;
         self.mcap.finish()?;

@@ -286,7 +286,6 @@ fn tick_label(v: f64) -> String {
     }
 }
 
-
 #[cfg(test)]
 mod tests {
     use super::*;

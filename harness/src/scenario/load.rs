@@ -100,4 +100,3 @@ pub(super) fn parse(file: &Path, source: &str) -> Result<Scenario, ScenarioError
         plan: common.plan,
     })
 }
-

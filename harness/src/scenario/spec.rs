@@ -5,9 +5,9 @@
 //! `[controller]` are chosen by their `kind` and hold that kind's
 //! parameters (see [`super::load`] for how they are read).
 
-use std::collections::BTreeMap;
 use models::planning::ArmTask;
 use serde::{Deserialize, Deserializer, Serialize};
+use std::collections::BTreeMap;
 
 pub use settle_plant::{
     ArmSpec, FmuBackend, FmuPlantSpec, PlantSpec, RapierArmSpec, RobotPreset, StartValue,

@@ -150,8 +150,16 @@ fn check_plant(c: &mut Checks, plant: &PlantSpec) {
     if let Some(arm) = plant.arm() {
         let dof = arm.robot.robot().dof();
         if arm.initial_q_rad.len() != dof {
-            let message = format!("{} angles for the {dof} joints of {:?}", arm.initial_q_rad.len(), arm.robot);
-            c.fail("plant.initial_q_rad", message, format!("an array of {dof} angles (rad)"));
+            let message = format!(
+                "{} angles for the {dof} joints of {:?}",
+                arm.initial_q_rad.len(),
+                arm.robot
+            );
+            c.fail(
+                "plant.initial_q_rad",
+                message,
+                format!("an array of {dof} angles (rad)"),
+            );
         }
         if arm.tool_m.iter().any(|v| !v.is_finite()) {
             c.fail("plant.tool_m", "not finite", "three finite numbers (m)");
@@ -159,7 +167,9 @@ fn check_plant(c: &mut Checks, plant: &PlantSpec) {
     }
     if let PlantSpec::Fmu(fmu) = plant {
         c.positive("plant.step_timeout_s", fmu.step_timeout_s);
-        if fmu.step_timeout_s > 0.0 && std::time::Duration::try_from_secs_f64(fmu.step_timeout_s).is_err() {
+        if fmu.step_timeout_s > 0.0
+            && std::time::Duration::try_from_secs_f64(fmu.step_timeout_s).is_err()
+        {
             c.fail(
                 "plant.step_timeout_s",
                 format!("{} s is longer than a timeout can be", fmu.step_timeout_s),
@@ -447,7 +457,11 @@ fn check_reference(c: &mut Checks, s: &Scenario, joints: usize) {
             Some(v) if setting == "duration_s" => {
                 c.positive(&path, v);
                 if v.is_finite() && v > LONGEST_MOTION_S {
-                    c.fail(path, format!("{v} s is longer than a motion can be"), format!("at most {LONGEST_MOTION_S:e} s"));
+                    c.fail(
+                        path,
+                        format!("{v} s is longer than a motion can be"),
+                        format!("at most {LONGEST_MOTION_S:e} s"),
+                    );
                 }
             }
             Some(v) if !(v > 0.0 && v <= 0.5) => {

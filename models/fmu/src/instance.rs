@@ -9,10 +9,10 @@
 use std::ffi::{CString, c_char};
 use std::path::{Path, PathBuf};
 
+use models::Plant;
 use settle_plant::PlantSpec;
 use settle_plant::export::{INTERNAL_STEPS, PLANT_RESOURCE, ValueReferences};
 use settle_plant::fmi2::*;
-use models::Plant;
 
 /// Where an instance is in FMI 2.0's co-simulation state machine
 /// (§4.2.4), as far as settle checks it.
@@ -276,6 +276,12 @@ fn resources_dir(uri: &str) -> Result<PathBuf, String> {
     Ok(Path::new(decoded.as_ref()).to_path_buf())
 }
 
+/// The plant of `spec`, as instantiated.
+fn built(spec: &PlantSpec) -> Result<Box<dyn Plant>, String> {
+    spec.build(None)
+        .map_err(|p| format!("`{}`: {}; allowed: {}", p.path, p.message, p.allowed))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -295,10 +301,4 @@ mod tests {
         }
         assert!(resources_dir("/tmp/x").is_err());
     }
-}
-
-/// The plant of `spec`, as instantiated.
-fn built(spec: &PlantSpec) -> Result<Box<dyn Plant>, String> {
-    spec.build(None)
-        .map_err(|p| format!("`{}`: {}; allowed: {}", p.path, p.message, p.allowed))
 }

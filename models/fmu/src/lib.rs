@@ -17,8 +17,8 @@ pub mod instance;
 use std::ffi::{CStr, c_char, c_int, c_void};
 use std::panic::{AssertUnwindSafe, catch_unwind};
 
-use settle_plant::fmi2::*;
 use instance::{Instance, Logger};
+use settle_plant::fmi2::*;
 
 /// `fmi2FMUstate`.
 type Fmi2FmuState = *mut c_void;
@@ -203,9 +203,7 @@ pub unsafe extern "C" fn fmi2Terminate(c: fmi2Component) -> fmi2Status {
 
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn fmi2Reset(c: fmi2Component) -> fmi2Status {
-    unsafe {
-        with(c, "fmi2Reset", Instance::reset)
-    }
+    unsafe { with(c, "fmi2Reset", Instance::reset) }
 }
 
 /// Reads `n` values of value references `vr` with `get` into `value`.

@@ -504,7 +504,10 @@ impl Gravity for ArmGravity {
     fn torque(&self, q: &[f64], out: &mut [f64]) {
         // A panic elsewhere cannot leave the buffers inconsistent: every
         // call overwrites them.
-        let mut workspace = self.workspace.lock().unwrap_or_else(PoisonError::into_inner);
+        let mut workspace = self
+            .workspace
+            .lock()
+            .unwrap_or_else(PoisonError::into_inner);
         workspace.inverse_dynamics(q, &self.rest, &self.rest, &self.gravity_mps2, out);
     }
 }

@@ -54,11 +54,17 @@ pub fn task_points(robot: &Robot, tool_m: &[f64; 3]) -> Vec<[f64; 3]> {
 /// on the stacked position rows of the points' Jacobians) from `seed`;
 /// `None` if it does not converge to [`IK_TOLERANCE_M`] (out of reach, or
 /// a singularity).
-pub fn inverse_kinematics(robot: &Robot, points: &[[f64; 3]], targets: &[Vector3<f64>], seed: &[f64]) -> Option<Vec<f64>> {
+pub fn inverse_kinematics(
+    robot: &Robot,
+    points: &[[f64; 3]],
+    targets: &[Vector3<f64>],
+    seed: &[f64],
+) -> Option<Vec<f64>> {
     let error_at = |q: &DVector<f64>| {
         let mut e = DVector::zeros(3 * points.len());
         for (k, (point, target)) in points.iter().zip(targets).enumerate() {
-            e.fixed_rows_mut::<3>(3 * k).copy_from(&(target - tcp_position(robot, q.as_slice(), point)));
+            e.fixed_rows_mut::<3>(3 * k)
+                .copy_from(&(target - tcp_position(robot, q.as_slice(), point)));
         }
         e
     };
@@ -99,7 +105,9 @@ fn points_jacobian(robot: &Robot, q: &[f64], points: &[[f64; 3]]) -> DMatrix<f64
 fn damped_step(j: DMatrix<f64>, e: &DVector<f64>, lambda: f64) -> DVector<f64> {
     let svd = j.svd(true, true);
     let (u, v_t) = (svd.u.expect("U computed"), svd.v_t.expect("Vᵀ computed"));
-    let gains = (u.transpose() * e).zip_map(&svd.singular_values, |c, sigma| c * sigma / (sigma * sigma + lambda));
+    let gains = (u.transpose() * e).zip_map(&svd.singular_values, |c, sigma| {
+        c * sigma / (sigma * sigma + lambda)
+    });
     v_t.transpose() * gains
 }
 
@@ -116,7 +124,14 @@ fn solve_min_norm(svd: &SVD<f64, Dyn, Dyn>, b: &DVector<f64>) -> Vec<f64> {
 /// `points` along the curve with q's derivatives `qd`, `qdd` and the k-th
 /// and higher set to zero: what the chain rule adds to J q⁽ᵏ⁾ in
 /// d^k p/dt^k (by num-dual's third-order dual numbers, exactly).
-fn curvature_terms(robot: &Robot, points: &[[f64; 3]], q: &[f64], qd: &[f64], qdd: &[f64], k: usize) -> DVector<f64> {
+fn curvature_terms(
+    robot: &Robot,
+    points: &[[f64; 3]],
+    q: &[f64],
+    qd: &[f64],
+    qdd: &[f64],
+    k: usize,
+) -> DVector<f64> {
     let curve: Vec<Dual3_64> = (0..q.len())
         .map(|i| Dual3_64::new(q[i], qd[i], if k == 3 { qdd[i] } else { 0.0 }, 0.0))
         .collect();
@@ -162,7 +177,10 @@ impl<P: Profile> CartesianLine<P> {
         let from = Vector3::from(from_m);
         let points = task_points(&robot, &tool_m);
         let seed_tool = tcp_position(&robot, seed, &tool_m);
-        let starts: Vec<_> = points.iter().map(|p| from + tcp_position(&robot, seed, p) - seed_tool).collect();
+        let starts: Vec<_> = points
+            .iter()
+            .map(|p| from + tcp_position(&robot, seed, p) - seed_tool)
+            .collect();
         let q_start = inverse_kinematics(&robot, &points, &starts, seed)?;
         Some(CartesianLine {
             robot,
@@ -224,14 +242,25 @@ impl<P: Profile + Send> Reference for CartesianLine<P> {
         let [s, ds, dds, ddds] = self.profile.eval(t_s - self.start_s);
         let along = |rate: f64| {
             let step = (self.to_m - self.from_m) * rate;
-            DVector::from_iterator(3 * self.points.len(), self.points.iter().flat_map(|_| [step.x, step.y, step.z]))
+            DVector::from_iterator(
+                3 * self.points.len(),
+                self.points.iter().flat_map(|_| [step.x, step.y, step.z]),
+            )
         };
-        let q = self.joints_at(s).unwrap_or_else(|| panic!("the line leaves the arm's reach at s = {s}"));
+        let q = self
+            .joints_at(s)
+            .unwrap_or_else(|| panic!("the line leaves the arm's reach at s = {s}"));
         let j = points_jacobian(&self.robot, &q, &self.points).svd(true, true);
         let qd = solve_min_norm(&j, &along(ds));
         let zero = vec![0.0; q.len()];
-        let qdd = solve_min_norm(&j, &(along(dds) - curvature_terms(&self.robot, &self.points, &q, &qd, &zero, 2)));
-        let qddd = solve_min_norm(&j, &(along(ddds) - curvature_terms(&self.robot, &self.points, &q, &qd, &qdd, 3)));
+        let qdd = solve_min_norm(
+            &j,
+            &(along(dds) - curvature_terms(&self.robot, &self.points, &q, &qd, &zero, 2)),
+        );
+        let qddd = solve_min_norm(
+            &j,
+            &(along(ddds) - curvature_terms(&self.robot, &self.points, &q, &qd, &qdd, 3)),
+        );
         out.q.copy_from_slice(&q);
         out.qd.copy_from_slice(&qd);
         out.qdd.copy_from_slice(&qdd);
@@ -267,7 +296,11 @@ mod tests {
     /// Checks q̇, q̈ and q⃛ of `r` against central differences of the
     /// samples below them, and that the tool stays on the line, at 40
     /// times inside (`t0`, `t0 + span`); returns the samples.
-    fn assert_exact_derivatives_on_the_line<P: Profile + Send>(r: &CartesianLine<P>, t0: f64, span: f64) -> Vec<ReferenceSample> {
+    fn assert_exact_derivatives_on_the_line<P: Profile + Send>(
+        r: &CartesianLine<P>,
+        t0: f64,
+        span: f64,
+    ) -> Vec<ReferenceSample> {
         let n = r.dim();
         let sample = |t: f64| {
             let mut s = ReferenceSample::zeros(n);
@@ -280,10 +313,21 @@ mod tests {
                 let t = t0 + span * (k as f64 + 0.31) / 40.0;
                 let (lo, mid, hi) = (sample(t - h), sample(t), sample(t + h));
                 for i in 0..n {
-                    let fd = [(hi.q[i] - lo.q[i]), (hi.qd[i] - lo.qd[i]), (hi.qdd[i] - lo.qdd[i])].map(|d| d / (2.0 * h));
+                    let fd = [
+                        (hi.q[i] - lo.q[i]),
+                        (hi.qd[i] - lo.qd[i]),
+                        (hi.qdd[i] - lo.qdd[i]),
+                    ]
+                    .map(|d| d / (2.0 * h));
                     let exact = [mid.qd[i], mid.qdd[i], mid.qddd[i]];
                     for d in 0..3 {
-                        assert!((fd[d] - exact[d]).abs() < 1e-4 * (1.0 + exact[d].abs()), "t {t} joint {i} derivative {}: {} vs {}", d + 1, fd[d], exact[d]);
+                        assert!(
+                            (fd[d] - exact[d]).abs() < 1e-4 * (1.0 + exact[d].abs()),
+                            "t {t} joint {i} derivative {}: {} vs {}",
+                            d + 1,
+                            fd[d],
+                            exact[d]
+                        );
                     }
                 }
                 assert!(r.distance_from_path(&mid.q) < 1e-11);
@@ -304,22 +348,46 @@ mod tests {
         let tool = [0.0; 3];
         let from = tcp_position(&robot, &seed, &tool);
         let to = from + Vector3::new(0.4, 0.0, 0.0);
-        let r = CartesianLine::new(robot.clone(), tool, from.into(), to.into(), 0.1, SCurve::new(0.7, 0.5, 0.5), &seed).expect("reachable");
+        let r = CartesianLine::new(
+            robot.clone(),
+            tool,
+            from.into(),
+            to.into(),
+            0.1,
+            SCurve::new(0.7, 0.5, 0.5),
+            &seed,
+        )
+        .expect("reachable");
         // The orientation points keep their offsets from the tool point:
         // the tool translates rigidly.
-        let offsets = |q: &[f64]| task_points(&robot, &tool).iter().map(|p| tcp_position(&robot, q, p) - tcp_position(&robot, q, &tool)).collect::<Vec<_>>();
+        let offsets = |q: &[f64]| {
+            task_points(&robot, &tool)
+                .iter()
+                .map(|p| tcp_position(&robot, q, p) - tcp_position(&robot, q, &tool))
+                .collect::<Vec<_>>()
+        };
         let start = offsets(&seed);
         assert_eq!(start.len(), 3);
         for sample in assert_exact_derivatives_on_the_line(&r, 0.1, 0.7) {
             for (now, then) in offsets(&sample.q).iter().zip(&start) {
-                assert!((now - then).norm() < 1e-11, "the tool turned: {now} vs {then}");
+                assert!(
+                    (now - then).norm() < 1e-11,
+                    "the tool turned: {now} vs {then}"
+                );
             }
         }
         // Without the orientation points the minimum-norm IK turns the tool
         // (the wrist is left out of the motion), which is what held them.
         let position_only = inverse_kinematics(&robot, &[tool], &[to], &seed).expect("reachable");
-        let turned = offsets(&position_only).iter().zip(&start).map(|(a, b)| (a - b).norm()).fold(0.0, f64::max);
-        assert!(turned > 1e-3, "position-only IK turned the tool by only {turned} m at 0.1 m");
+        let turned = offsets(&position_only)
+            .iter()
+            .zip(&start)
+            .map(|(a, b)| (a - b).norm())
+            .fold(0.0, f64::max);
+        assert!(
+            turned > 1e-3,
+            "position-only IK turned the tool by only {turned} m at 0.1 m"
+        );
     }
 
     #[test]
@@ -337,8 +405,14 @@ mod tests {
             joint_worst = joint_worst.max(arc.distance_from_path(&j.q));
         }
         eprintln!("path deviation: arc-length {arc_worst:e} m, joint-space {joint_worst:e} m");
-        assert!(arc_worst < 1e-9, "arc-length shaping leaves the path by {arc_worst} m");
-        assert!(joint_worst > 1e-3, "joint-space shaping stays within {joint_worst} m");
+        assert!(
+            arc_worst < 1e-9,
+            "arc-length shaping leaves the path by {arc_worst} m"
+        );
+        assert!(
+            joint_worst > 1e-3,
+            "joint-space shaping stays within {joint_worst} m"
+        );
         // Both end at the same place, at rest.
         assert_eq!(arc.end_s(), joint.end_s());
         arc.sample(arc.end_s() + 0.1, &mut a);

@@ -77,7 +77,11 @@ impl<R: Reference> ShapedReference<R> {
     /// `base` convolved with `shaper`.
     pub fn new(base: R, shaper: Shaper) -> Self {
         let scratch = std::sync::Mutex::new(ReferenceSample::zeros(base.dim()));
-        ShapedReference { base, shaper, scratch }
+        ShapedReference {
+            base,
+            shaper,
+            scratch,
+        }
     }
 }
 
@@ -93,7 +97,12 @@ impl<R: Reference> Reference for ShapedReference<R> {
         }
         for impulse in self.shaper.impulses() {
             self.base.sample(t_s - impulse.t_s, &mut one);
-            let parts = [(&mut out.q, &one.q), (&mut out.qd, &one.qd), (&mut out.qdd, &one.qdd), (&mut out.qddd, &one.qddd)];
+            let parts = [
+                (&mut out.q, &one.q),
+                (&mut out.qd, &one.qd),
+                (&mut out.qdd, &one.qdd),
+                (&mut out.qddd, &one.qddd),
+            ];
             for (sum, term) in parts {
                 for (s, v) in sum.iter_mut().zip(term) {
                     *s += impulse.amplitude * v;
@@ -144,7 +153,10 @@ impl<P: Profile> Profile for TimeScaled<P> {
 /// and a shaper of delay Δₙ: α = (T − Δₙ)/T (seed eq. 3.11, 4.5) and of
 /// the modified method α′ = T/(T + Δₙ) > α (seed eq. 4.11).
 pub fn time_scales(duration_s: f64, delay_s: f64) -> (f64, f64) {
-    ((duration_s - delay_s) / duration_s, duration_s / (duration_s + delay_s))
+    (
+        (duration_s - delay_s) / duration_s,
+        duration_s / (duration_s + delay_s),
+    )
 }
 
 /// Zero-time-delay shaping (seed §3.3): accelerate the profile by
@@ -242,13 +254,23 @@ impl<P: Profile> ModifiedZeroTimeDelay<P> {
     /// quadrature weights.
     fn weights(&self) -> impl Iterator<Item = (f64, f64)> + '_ {
         let a2 = self.alpha_prime * self.alpha_prime;
-        let impulses = self.shaper.impulses().iter().map(move |i| (i.t_s, i.amplitude / a2));
-        let intervals = self.shaper.impulses().windows(2).map(|w| (w[0].t_s, w[1].t_s));
+        let impulses = self
+            .shaper
+            .impulses()
+            .iter()
+            .map(move |i| (i.t_s, i.amplitude / a2));
+        let intervals = self
+            .shaper
+            .impulses()
+            .windows(2)
+            .map(|w| (w[0].t_s, w[1].t_s));
         let nodes = intervals.flat_map(|(t0, t1)| {
             let h = (t1 - t0) / PANELS as f64;
             (0..PANELS).flat_map(move |p| {
                 let mid = t0 + (p as f64 + 0.5) * h;
-                GAUSS_8.iter().map(move |&(x, g)| (mid + 0.5 * h * x, 0.5 * h * g))
+                GAUSS_8
+                    .iter()
+                    .map(move |&(x, g)| (mid + 0.5 * h * x, 0.5 * h * g))
             })
         });
         impulses.chain(nodes.map(|(t, g)| (t, g * self.kernel(t))))
@@ -329,7 +351,9 @@ mod tests {
     }
 
     fn peak_jerk(p: &impl Profile) -> f64 {
-        (0..20_000).map(|k| p.eval(p.duration_s() * k as f64 / 20_000.0)[3].abs()).fold(0.0, f64::max)
+        (0..20_000)
+            .map(|k| p.eval(p.duration_s() * k as f64 / 20_000.0)[3].abs())
+            .fold(0.0, f64::max)
     }
 
     #[test]
@@ -350,7 +374,11 @@ mod tests {
         for p in [&plain as &dyn Profile, &ztd, &mztd] {
             let end = p.duration_s();
             let [s, v, a, _] = p.eval(end + 1e-9);
-            assert!((s - 1.0).abs() < 1e-9 && v.abs() < 1e-7 && a.abs() < 1e-5, "{:?}", p.eval(end));
+            assert!(
+                (s - 1.0).abs() < 1e-9 && v.abs() < 1e-7 && a.abs() < 1e-5,
+                "{:?}",
+                p.eval(end)
+            );
             assert_eq!(p.eval(-1e-9)[0], 0.0);
         }
         assert!((ztd.duration_s() - T).abs() < 1e-12);

@@ -27,10 +27,16 @@ pub enum DesignError {
 
 fn check_mode(mode: Mode) -> Result<(), DesignError> {
     if !(mode.omega_rad_s.is_finite() && mode.omega_rad_s > 0.0) {
-        return Err(DesignError::Invalid(format!("frequency must be > 0, got {} rad/s", mode.omega_rad_s)));
+        return Err(DesignError::Invalid(format!(
+            "frequency must be > 0, got {} rad/s",
+            mode.omega_rad_s
+        )));
     }
     if !(0.0..1.0).contains(&mode.damping) {
-        return Err(DesignError::Invalid(format!("damping ratio must be in [0, 1), got {}", mode.damping)));
+        return Err(DesignError::Invalid(format!(
+            "damping ratio must be in [0, 1), got {}",
+            mode.damping
+        )));
     }
     Ok(())
 }
@@ -48,8 +54,14 @@ pub fn zv(mode: Mode) -> Result<Shaper, DesignError> {
     let k = half_period_decay(mode);
     let half = mode.damped_period_s() / 2.0;
     Ok(Shaper::new(vec![
-        Impulse { t_s: 0.0, amplitude: 1.0 / (1.0 + k) },
-        Impulse { t_s: half, amplitude: k / (1.0 + k) },
+        Impulse {
+            t_s: 0.0,
+            amplitude: 1.0 / (1.0 + k),
+        },
+        Impulse {
+            t_s: half,
+            amplitude: k / (1.0 + k),
+        },
     ]))
 }
 
@@ -61,9 +73,18 @@ pub fn zvd(mode: Mode) -> Result<Shaper, DesignError> {
     let norm = (1.0 + k) * (1.0 + k);
     let half = mode.damped_period_s() / 2.0;
     Ok(Shaper::new(vec![
-        Impulse { t_s: 0.0, amplitude: 1.0 / norm },
-        Impulse { t_s: half, amplitude: 2.0 * k / norm },
-        Impulse { t_s: 2.0 * half, amplitude: k * k / norm },
+        Impulse {
+            t_s: 0.0,
+            amplitude: 1.0 / norm,
+        },
+        Impulse {
+            t_s: half,
+            amplitude: 2.0 * k / norm,
+        },
+        Impulse {
+            t_s: 2.0 * half,
+            amplitude: k * k / norm,
+        },
     ]))
 }
 
@@ -78,29 +99,50 @@ pub fn zvd(mode: Mode) -> Result<Shaper, DesignError> {
 pub fn ei(mode: Mode, v_tol: f64) -> Result<Shaper, DesignError> {
     check_mode(mode)?;
     if !(v_tol > 0.0 && v_tol < 1.0) {
-        return Err(DesignError::Invalid(format!("vibration limit must be in (0, 1), got {v_tol}")));
+        return Err(DesignError::Invalid(format!(
+            "vibration limit must be in (0, 1), got {v_tol}"
+        )));
     }
     let period = mode.damped_period_s();
     let shaper = |x: &[f64; 3]| {
         Shaper::new(vec![
-            Impulse { t_s: 0.0, amplitude: x[0] },
-            Impulse { t_s: x[2], amplitude: x[1] },
-            Impulse { t_s: period, amplitude: 1.0 - x[0] - x[1] },
+            Impulse {
+                t_s: 0.0,
+                amplitude: x[0],
+            },
+            Impulse {
+                t_s: x[2],
+                amplitude: x[1],
+            },
+            Impulse {
+                t_s: period,
+                amplitude: 1.0 - x[0] - x[1],
+            },
         ])
     };
     let residual = |x: &[f64; 3]| -> [f64; 3] {
         let s = shaper(x);
         let (c, sn) = s.vibration_components(mode);
         let h = 1e-6 * mode.omega_rad_s;
-        let v2 = |w: f64| s.residual_vibration(Mode { omega_rad_s: w, ..mode }).powi(2);
-        let slope = (v2(mode.omega_rad_s + h) - v2(mode.omega_rad_s - h)) / (2.0 * h) * mode.omega_rad_s;
+        let v2 = |w: f64| {
+            s.residual_vibration(Mode {
+                omega_rad_s: w,
+                ..mode
+            })
+            .powi(2)
+        };
+        let slope =
+            (v2(mode.omega_rad_s + h) - v2(mode.omega_rad_s - h)) / (2.0 * h) * mode.omega_rad_s;
         [c - v_tol, sn, slope]
     };
     let guess = [(1.0 + v_tol) / 4.0, (1.0 - v_tol) / 2.0, period / 2.0];
-    let x = newton(residual, guess, [1e-7, 1e-7, 1e-7 * period])
-        .ok_or_else(|| DesignError::NoSolution(format!("EI conditions unsolved for {mode:?}, V = {v_tol}")))?;
+    let x = newton(residual, guess, [1e-7, 1e-7, 1e-7 * period]).ok_or_else(|| {
+        DesignError::NoSolution(format!("EI conditions unsolved for {mode:?}, V = {v_tol}"))
+    })?;
     if x[0] <= 0.0 || x[1] <= 0.0 || x[0] + x[1] >= 1.0 || !(0.0 < x[2] && x[2] < period) {
-        return Err(DesignError::NoSolution(format!("EI solution {x:?} has a negative impulse")));
+        return Err(DesignError::NoSolution(format!(
+            "EI solution {x:?} has a negative impulse"
+        )));
     }
     Ok(shaper(&x))
 }
@@ -159,19 +201,33 @@ pub struct SiSpec {
 pub fn si(spec: &SiSpec) -> Result<Shaper, DesignError> {
     let (lo, hi) = spec.band_rad_s;
     if !(lo > 0.0 && hi > lo && hi.is_finite()) {
-        return Err(DesignError::Invalid(format!("band must be 0 < lo < hi, got {lo}..{hi} rad/s")));
+        return Err(DesignError::Invalid(format!(
+            "band must be 0 < lo < hi, got {lo}..{hi} rad/s"
+        )));
     }
-    check_mode(Mode { omega_rad_s: lo, damping: spec.damping })?;
+    check_mode(Mode {
+        omega_rad_s: lo,
+        damping: spec.damping,
+    })?;
     if !(spec.v_max > 0.0 && spec.v_max < 1.0) {
-        return Err(DesignError::Invalid(format!("vibration limit must be in (0, 1), got {}", spec.v_max)));
+        return Err(DesignError::Invalid(format!(
+            "vibration limit must be in (0, 1), got {}",
+            spec.v_max
+        )));
     }
     if spec.impulses < 2 || spec.samples < 2 {
-        return Err(DesignError::Invalid("at least 2 impulses and 2 frequency samples".into()));
+        return Err(DesignError::Invalid(
+            "at least 2 impulses and 2 frequency samples".into(),
+        ));
     }
     let omegas: Vec<f64> = (0..spec.samples)
         .map(|j| lo + (hi - lo) * j as f64 / (spec.samples - 1) as f64)
         .collect();
-    let period = Mode { omega_rad_s: (lo + hi) / 2.0, damping: spec.damping }.damped_period_s();
+    let period = Mode {
+        omega_rad_s: (lo + hi) / 2.0,
+        damping: spec.damping,
+    }
+    .damped_period_s();
     let feasible = |tn: f64| si_amplitudes(spec, &omegas, tn);
     let mut upper = period;
     let mut best = None;
@@ -183,7 +239,10 @@ pub fn si(spec: &SiSpec) -> Result<Shaper, DesignError> {
         upper *= 2.0;
     }
     let mut best = best.ok_or_else(|| {
-        DesignError::NoSolution(format!("no {}-impulse SI shaper up to {upper} s: widen V₀ or add impulses", spec.impulses))
+        DesignError::NoSolution(format!(
+            "no {}-impulse SI shaper up to {upper} s: widen V₀ or add impulses",
+            spec.impulses
+        ))
     })?;
     let mut lower = 0.0;
     while upper - lower > 1e-5 * period {
@@ -215,7 +274,10 @@ fn si_amplitudes(spec: &SiSpec, omegas: &[f64], tn: f64) -> Option<Vec<f64>> {
     }
     let mut cones: Vec<SupportedConeT<f64>> = vec![ZeroConeT(1), NonnegativeConeT(n)];
     for &w in omegas {
-        let mode = Mode { omega_rad_s: w, damping: spec.damping };
+        let mode = Mode {
+            omega_rad_s: w,
+            damping: spec.damping,
+        };
         let (zw, wd) = (spec.damping * w, mode.damped_omega());
         let weight = |t: f64| (-zw * (tn - t)).exp();
         rows.push(vec![0.0; n]);
@@ -246,14 +308,24 @@ fn from_grid(amplitudes: &[f64], tn: f64) -> Shaper {
         .map(|(k, a)| (tn * k as f64 / (n - 1) as f64, *a))
         .collect();
     let (t0, total) = (kept[0].0, kept.iter().map(|(_, a)| a).sum::<f64>());
-    Shaper::new(kept.iter().map(|&(t, a)| Impulse { t_s: t - t0, amplitude: a / total }).collect())
+    Shaper::new(
+        kept.iter()
+            .map(|&(t, a)| Impulse {
+                t_s: t - t0,
+                amplitude: a / total,
+            })
+            .collect(),
+    )
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
 
-    const MODE: Mode = Mode { omega_rad_s: 16.022122533307946, damping: 0.04 }; // 2.55 Hz
+    const MODE: Mode = Mode {
+        omega_rad_s: 16.022122533307946,
+        damping: 0.04,
+    }; // 2.55 Hz
 
     #[test]
     fn zv_and_zvd_have_their_closed_forms_and_cancel_the_mode() {
@@ -267,25 +339,42 @@ mod tests {
         assert!(zv.residual_vibration(MODE) < 1e-14);
         let zvd = zvd(MODE).unwrap();
         let norm = (1.0 + k) * (1.0 + k);
-        let expected = [(0.0, 1.0 / norm), (td / 2.0, 2.0 * k / norm), (td, k * k / norm)];
+        let expected = [
+            (0.0, 1.0 / norm),
+            (td / 2.0, 2.0 * k / norm),
+            (td, k * k / norm),
+        ];
         for (i, (t, a)) in zvd.impulses().iter().zip(expected) {
             assert!((i.t_s - t).abs() < 1e-15 && (i.amplitude - a).abs() < 1e-15);
         }
         assert!(zvd.residual_vibration(MODE) < 1e-14);
         // ZVD is flat at ω₀: ∂V/∂ω = 0, so a 1 % error leaves V of order 1e-4.
-        let off = Mode { omega_rad_s: 1.01 * MODE.omega_rad_s, ..MODE };
+        let off = Mode {
+            omega_rad_s: 1.01 * MODE.omega_rad_s,
+            ..MODE
+        };
         assert!(zvd.residual_vibration(off) < 3e-4 && zv.residual_vibration(off) > 1e-2);
     }
 
     #[test]
     fn undamped_ei_is_the_closed_form() {
-        let mode = Mode { omega_rad_s: 10.0, damping: 0.0 };
+        let mode = Mode {
+            omega_rad_s: 10.0,
+            damping: 0.0,
+        };
         let v = 0.05;
         let ei = ei(mode, v).unwrap();
         let t = 2.0 * std::f64::consts::PI / 10.0;
-        let expected = [(0.0, (1.0 + v) / 4.0), (t / 2.0, (1.0 - v) / 2.0), (t, (1.0 + v) / 4.0)];
+        let expected = [
+            (0.0, (1.0 + v) / 4.0),
+            (t / 2.0, (1.0 - v) / 2.0),
+            (t, (1.0 + v) / 4.0),
+        ];
         for (i, (t, a)) in ei.impulses().iter().zip(expected) {
-            assert!((i.t_s - t).abs() < 1e-9 && (i.amplitude - a).abs() < 1e-9, "{ei:?}");
+            assert!(
+                (i.t_s - t).abs() < 1e-9 && (i.amplitude - a).abs() < 1e-9,
+                "{ei:?}"
+            );
         }
     }
 
@@ -296,8 +385,15 @@ mod tests {
         assert!((ei.residual_vibration(MODE) - v).abs() < 1e-9);
         // A local maximum at ω₀, and below V on both sides out to ±10 %.
         for r in [0.9, 0.95, 0.99, 1.01, 1.05, 1.1] {
-            let off = Mode { omega_rad_s: r * MODE.omega_rad_s, ..MODE };
-            assert!(ei.residual_vibration(off) < v, "V({r}ω₀) = {}", ei.residual_vibration(off));
+            let off = Mode {
+                omega_rad_s: r * MODE.omega_rad_s,
+                ..MODE
+            };
+            assert!(
+                ei.residual_vibration(off) < v,
+                "V({r}ω₀) = {}",
+                ei.residual_vibration(off)
+            );
         }
         assert!((ei.delay_s() - MODE.damped_period_s()).abs() < 1e-12);
     }
@@ -312,20 +408,39 @@ mod tests {
             samples: 50,
         };
         let si = si(&spec).unwrap();
-        let omegas: Vec<f64> = (0..50).map(|j| spec.band_rad_s.0 + 0.2 * MODE.omega_rad_s * j as f64 / 49.0).collect();
+        let omegas: Vec<f64> = (0..50)
+            .map(|j| spec.band_rad_s.0 + 0.2 * MODE.omega_rad_s * j as f64 / 49.0)
+            .collect();
         for (w, v) in omegas.iter().zip(si.sensitivity(&omegas, 0.04)) {
             assert!(v <= 0.05 + 1e-6, "V({w}) = {v}");
         }
         // ZVD also holds V ≤ 5 % over ±10 %, in one damped period; SI needs less.
         let zvd = zvd(MODE).unwrap();
         assert!(zvd.sensitivity(&omegas, 0.04).iter().all(|&v| v <= 0.05));
-        assert!(si.delay_s() < 0.9 * zvd.delay_s(), "SI {} s vs ZVD {} s", si.delay_s(), zvd.delay_s());
+        assert!(
+            si.delay_s() < 0.9 * zvd.delay_s(),
+            "SI {} s vs ZVD {} s",
+            si.delay_s(),
+            zvd.delay_s()
+        );
     }
 
     #[test]
     fn impossible_designs_are_errors() {
-        assert!(zv(Mode { omega_rad_s: 0.0, damping: 0.1 }).is_err());
-        assert!(zvd(Mode { omega_rad_s: 1.0, damping: 1.0 }).is_err());
+        assert!(
+            zv(Mode {
+                omega_rad_s: 0.0,
+                damping: 0.1
+            })
+            .is_err()
+        );
+        assert!(
+            zvd(Mode {
+                omega_rad_s: 1.0,
+                damping: 1.0
+            })
+            .is_err()
+        );
         assert!(ei(MODE, 1.5).is_err());
     }
 }

@@ -56,8 +56,14 @@ impl Shaper {
     /// amplitudes do not sum to 1 (to 1e-9): a design error.
     pub fn new(impulses: Vec<Impulse>) -> Self {
         assert!(!impulses.is_empty(), "a shaper has at least one impulse");
-        assert!(impulses[0].t_s.abs() < 1e-12, "the first impulse is at t = 0");
-        assert!(impulses.windows(2).all(|w| w[1].t_s > w[0].t_s), "impulse times must increase");
+        assert!(
+            impulses[0].t_s.abs() < 1e-12,
+            "the first impulse is at t = 0"
+        );
+        assert!(
+            impulses.windows(2).all(|w| w[1].t_s > w[0].t_s),
+            "impulse times must increase"
+        );
         let sum: f64 = impulses.iter().map(|i| i.amplitude).sum();
         assert!((sum - 1.0).abs() < 1e-9, "amplitudes sum to {sum}, not 1");
         Shaper { impulses }
@@ -65,7 +71,10 @@ impl Shaper {
 
     /// The identity shaper: one unit impulse at 0.
     pub fn identity() -> Self {
-        Shaper::new(vec![Impulse { t_s: 0.0, amplitude: 1.0 }])
+        Shaper::new(vec![Impulse {
+            t_s: 0.0,
+            amplitude: 1.0,
+        }])
     }
 
     /// The impulses.
@@ -85,7 +94,10 @@ impl Shaper {
         Shaper::new(
             self.impulses
                 .iter()
-                .map(|i| Impulse { t_s: k * i.t_s, amplitude: i.amplitude })
+                .map(|i| Impulse {
+                    t_s: k * i.t_s,
+                    amplitude: i.amplitude,
+                })
                 .collect(),
         )
     }
@@ -108,10 +120,17 @@ impl Shaper {
 
     /// The two components of V's vector sum: e^{−ζω tₙ}·(A, B).
     pub fn vibration_components(&self, mode: Mode) -> (f64, f64) {
-        let (zw, wd, tn) = (mode.damping * mode.omega_rad_s, mode.damped_omega(), self.delay_s());
+        let (zw, wd, tn) = (
+            mode.damping * mode.omega_rad_s,
+            mode.damped_omega(),
+            self.delay_s(),
+        );
         self.impulses.iter().fold((0.0, 0.0), |(c, s), i| {
             let weight = i.amplitude * (-zw * (tn - i.t_s)).exp();
-            (c + weight * (wd * i.t_s).cos(), s + weight * (wd * i.t_s).sin())
+            (
+                c + weight * (wd * i.t_s).cos(),
+                s + weight * (wd * i.t_s).sin(),
+            )
         })
     }
 
@@ -120,7 +139,12 @@ impl Shaper {
     pub fn sensitivity(&self, omegas_rad_s: &[f64], damping: f64) -> Vec<f64> {
         omegas_rad_s
             .iter()
-            .map(|&w| self.residual_vibration(Mode { omega_rad_s: w, damping }))
+            .map(|&w| {
+                self.residual_vibration(Mode {
+                    omega_rad_s: w,
+                    damping,
+                })
+            })
             .collect()
     }
 }
