@@ -10,7 +10,7 @@
 //!     if observer.wants_poses(t_j): poses ← plant.poses()
 //!     if y is not finite or |y| > limit: Failed { t_j, reason }
 //!     m  ← sensors.measure(y)                  // noise, quantization, delay
-//!     r  ← reference.sample(t_j)
+//!     r  ← reference.sample(t_j)             // or Failed { t_j, reason }
 //!     if j mod k = 0:                          // a controller sample
 //!         u_c ← controller.update(t_j, r, m)
 //!         u_hold ← computation_delay ? u_pending : u_c;  u_pending ← u_c
@@ -329,7 +329,9 @@ pub fn simulate_until(run: &mut Run, observer: &mut dyn Observer, stop: &Stop) -
             return fail(observer, t_ns, reason);
         }
         run.sensors.measure(&b.output, &mut b.sensed);
-        run.reference.sample(t_s, &mut b.reference);
+        if let Err(e) = run.reference.sample(t_s, &mut b.reference) {
+            return fail(observer, t_ns, format!("reference: {e}"));
+        }
         flatten(&b.reference, &mut b.reference_flat);
         if j % clock.controller_every == 0 {
             let input = models::ControlInput {

@@ -116,6 +116,10 @@ pub fn rescore(recording: &Recording) -> Result<(ScoringPlan, Scores), ReadError
             path: recording.path().to_path_buf(),
             message: format!("the `scenario` metadata has no readable `{SCORING_KEY}`"),
         })?;
+    plan.check().map_err(|e| ReadError::Content {
+        path: recording.path().to_path_buf(),
+        message: format!("the `scenario` metadata's `{SCORING_KEY}`: {e}"),
+    })?;
     let traces = plan.traces_from(recording)?;
     let scores = score(&traces, &plan.spec());
     Ok((plan, scores))

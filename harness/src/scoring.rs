@@ -76,22 +76,54 @@ impl ScoringPlan {
         }
     }
 
-    fn paths(&self) -> (SignalPath, Followed, Option<SignalPath>) {
-        let parse = |p: &str| SignalPath::parse(p).expect("plans hold checked paths");
+    /// The plan's paths, parsed: the scored signal, what it follows, and
+    /// the target's jerk.
+    fn paths(&self) -> Result<(SignalPath, Followed, Option<SignalPath>), String> {
         let target = match &self.target {
-            Target::Signal(path) => Followed::Signal(parse(path)),
+            Target::Signal(path) => Followed::Signal(SignalPath::parse(path)?),
             Target::Value(v) => Followed::Value(*v),
         };
-        (
-            parse(&self.signal),
-            target,
-            self.target_jerk.as_deref().map(parse),
-        )
+        let jerk = self
+            .target_jerk
+            .as_deref()
+            .map(SignalPath::parse)
+            .transpose()?;
+        Ok((SignalPath::parse(&self.signal)?, target, jerk))
     }
 
-    /// The traces of the plan from recording `recording`.
+    /// Why the plan cannot score a run, if it cannot: a path that does not
+    /// parse, motion times that are not finite or end before they start, a
+    /// settling band that is not a finite fraction ≥ 0 (what
+    /// [`crate::metrics::score`] requires).
+    pub fn check(&self) -> Result<(), String> {
+        self.paths()?;
+        let times = [self.motion_start_s, self.motion_end_s, self.unshaped_end_s];
+        if !times.iter().all(|t| t.is_finite()) || self.motion_end_s < self.motion_start_s {
+            return Err(format!(
+                "the motion must start and end at finite times, the end not before the start \
+                 (start {} s, end {} s, unshaped end {} s)",
+                self.motion_start_s, self.motion_end_s, self.unshaped_end_s
+            ));
+        }
+        if !(self.settling_band.is_finite() && self.settling_band >= 0.0) {
+            return Err(format!(
+                "the settling band must be a finite fraction ≥ 0, not {}",
+                self.settling_band
+            ));
+        }
+        Ok(())
+    }
+
+    /// The traces of the plan from recording `recording`, checked to be
+    /// what [`crate::metrics::score`] takes: every trace sampled at the
+    /// scored signal's times (which [`Recording::vectors`] checks to
+    /// increase), and every effort port of one length throughout.
     pub fn traces_from(&self, recording: &Recording) -> Result<Traces, ReadError> {
-        let (signal_path, target_path, jerk_path) = self.paths();
+        let content = |message: String| ReadError::Content {
+            path: recording.path().to_path_buf(),
+            message,
+        };
+        let (signal_path, target_path, jerk_path) = self.paths().map_err(content)?;
         let (t_s, response) = recording.series(&signal_path)?;
         let target = match &target_path {
             Followed::Signal(path) => {
@@ -104,7 +136,13 @@ impl ScoringPlan {
             Followed::Value(v) => vec![*v; t_s.len()],
         };
         let target_jerk = match &jerk_path {
-            Some(path) => recording.series(path)?.1,
+            Some(path) => {
+                let (t_jerk, jerk) = recording.series(path)?;
+                if t_jerk != t_s {
+                    return Err(misaligned(recording, &path.topic));
+                }
+                jerk
+            }
             None => Vec::new(),
         };
         let mut effort = Vec::new();
@@ -114,6 +152,14 @@ impl ScoringPlan {
                 return Err(misaligned(recording, topics::ACTUATORS));
             }
             let joints = vectors.first().map_or(0, Vec::len);
+            if let Some(k) = vectors.iter().position(|v| v.len() != joints) {
+                return Err(content(format!(
+                    "{}.{port} has {} elements at t = {} s and {joints} at first",
+                    topics::ACTUATORS,
+                    vectors[k].len(),
+                    t_s[k]
+                )));
+            }
             effort.extend((0..joints).map(|i| vectors.iter().map(|v| v[i]).collect::<Vec<f64>>()));
         }
         Ok(Traces {
@@ -186,7 +232,9 @@ pub struct TraceCollector {
 impl TraceCollector {
     /// A collector for `plan`.
     pub fn new(plan: &ScoringPlan) -> Self {
-        let (signal, target, target_jerk) = plan.paths();
+        let (signal, target, target_jerk) = plan
+            .paths()
+            .expect("a plan built from a checked scenario names recorded elements");
         TraceCollector {
             signal,
             target,

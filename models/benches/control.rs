@@ -33,7 +33,7 @@ fn reference() -> RestToRest<Quintic> {
 /// The arm's outputs and the reference half-way through the move.
 fn mid_move(robot: &Robot) -> (FlexibleJointArm, Vec<f64>, ReferenceSample) {
     let mut sample = ReferenceSample::zeros(6);
-    reference().sample(0.75, &mut sample);
+    reference().sample(0.75, &mut sample).unwrap();
     let mut arm = FlexibleJointArm::new(robot, &sample.q).expect("a valid preset");
     let mut x = vec![0.0; 42];
     planned_augmented_state(robot, &sample, &mut x);
@@ -58,7 +58,7 @@ fn neuroadaptive(robot: &Robot, neurons: usize) -> Neuroadaptive {
     let mut sample = ReferenceSample::zeros(6);
     let samples: Vec<Vec<f64>> = (0..=1500)
         .map(|k| {
-            reference.sample(k as f64 * 1e-3, &mut sample);
+            reference.sample(k as f64 * 1e-3, &mut sample).unwrap();
             let mut x = vec![0.0; 42];
             planned_augmented_state(robot, &sample, &mut x);
             x

@@ -45,12 +45,26 @@ impl ReferenceSample {
 pub trait Reference: Send {
     /// Number of joints.
     fn dim(&self) -> usize;
-    /// Writes the desired motion at time `t_s`.
-    fn sample(&self, t_s: f64, out: &mut ReferenceSample);
+    /// Writes the desired motion at time `t_s`, or says why there is none.
+    fn sample(&self, t_s: f64, out: &mut ReferenceSample) -> Result<(), ReferenceError>;
     /// When the motion starts (s).
     fn start_s(&self) -> f64;
     /// When the motion has reached its final value (s).
     fn end_s(&self) -> f64;
+}
+
+/// Why a reference has no desired motion at some time.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum ReferenceError {
+    /// A Cartesian path's point where the inverse kinematics finds no
+    /// joint angles: out of the arm's reach, or at a singularity.
+    #[error("the path leaves the arm's reach at normalized arc length {s:.4} (t = {t_s} s)")]
+    Unreachable {
+        /// The time asked for (s).
+        t_s: f64,
+        /// The normalized arc length there.
+        s: f64,
+    },
 }
 
 /// Rest-to-rest motion of all joints along one normalized profile.
@@ -87,7 +101,7 @@ impl<P: Profile + Send> Reference for RestToRest<P> {
         self.from.len()
     }
 
-    fn sample(&self, t_s: f64, out: &mut ReferenceSample) {
+    fn sample(&self, t_s: f64, out: &mut ReferenceSample) -> Result<(), ReferenceError> {
         let [s, ds, dds, ddds] = self.profile.eval(t_s - self.start_s);
         for i in 0..self.from.len() {
             let delta = self.to[i] - self.from[i];
@@ -96,6 +110,7 @@ impl<P: Profile + Send> Reference for RestToRest<P> {
             out.qdd[i] = delta * dds;
             out.qddd[i] = delta * ddds;
         }
+        Ok(())
     }
 
     fn start_s(&self) -> f64 {

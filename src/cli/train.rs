@@ -117,6 +117,23 @@ fn place(args: &Args) -> Result<Trained, String> {
             args.run.display()
         ));
     }
+    let ports = ["/reference.q", "/reference.qd", "/reference.qdd"]
+        .into_iter()
+        .chain([
+            "/sensors.q",
+            "/sensors.qd",
+            "/sensors.theta",
+            "/sensors.thetad",
+        ]);
+    for (port, series) in ports.zip(desired.iter().chain(&sensed)) {
+        if let Some(k) = series.iter().position(|v| v.len() != n) {
+            return Err(format!(
+                "{}: {port} has {} elements in message {k} where /reference.q has {n}",
+                args.run.display(),
+                series[k].len()
+            ));
+        }
+    }
     let mut sample = ReferenceSample::zeros(n);
     let mut x = vec![0.0; 7 * n];
     let samples: Vec<Vec<f64>> = (0..h)

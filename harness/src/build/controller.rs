@@ -9,6 +9,7 @@ use models::control::{
 };
 use models::plant::ArmGravity;
 use models::port::Layout;
+use models::reference::ReferenceError;
 use models::robot::Robot;
 use models::{Controller, Reference, ReferenceSample};
 
@@ -211,14 +212,15 @@ fn network(
                 ));
             }
             let mut sample = ReferenceSample::zeros(n);
-            let samples: Vec<Vec<f64>> = (0..=clock.duration_ns / period_ns)
+            let samples = (0..=clock.duration_ns / period_ns)
                 .map(|k| {
-                    reference.sample(crate::cosim::seconds(k * period_ns), &mut sample);
+                    reference.sample(crate::cosim::seconds(k * period_ns), &mut sample)?;
                     let mut x = vec![0.0; 7 * n];
                     planned_augmented_state(model, &sample, &mut x);
-                    x
+                    Ok(x)
                 })
-                .collect();
+                .collect::<Result<Vec<Vec<f64>>, ReferenceError>>()
+                .map_err(|e| format!("placing the units along the reference: {e}"))?;
             train(&samples, n, &spec.training())
                 .map_err(|e| e.to_string())?
                 .network

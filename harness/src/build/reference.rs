@@ -6,7 +6,8 @@ use std::sync::Arc;
 use models::Reference;
 use models::planning::{ArmPlan, Model, Planned};
 use models::reference::{
-    CartesianLine, Profile, Quintic, ReferenceSample, RestToRest, SCurve, Step, Trapezoid,
+    CartesianLine, Profile, Quintic, ReferenceError, ReferenceSample, RestToRest, SCurve, Step,
+    Trapezoid,
 };
 use models::shaping::Shaper;
 use models::shaping::apply::{
@@ -205,11 +206,11 @@ impl Reference for PlannedReference {
         self.plan.problem().model.dof()
     }
 
-    fn sample(&self, t_s: f64, out: &mut ReferenceSample) {
+    fn sample(&self, t_s: f64, out: &mut ReferenceSample) -> Result<(), ReferenceError> {
         self.plan
             .planned()
             .trajectory
-            .sample(t_s - self.start_s, out);
+            .sample(t_s - self.start_s, out)
     }
 
     fn start_s(&self) -> f64 {

@@ -129,8 +129,8 @@ impl Recording {
         Err(self.content(format!("no messages on {topic}")))
     }
 
-    /// Port `port` of every message on `topic`: times (s) and one vector
-    /// per message. The topic's messages are settle's protobuf signal
+    /// Port `port` of every message on `topic`: times (s), which must
+    /// increase from message to message, and one vector per message. The topic's messages are settle's protobuf signal
     /// messages (the port a `repeated double` field of the channel's
     /// schema) or, as settle recorded them before, JSON objects of arrays.
     pub fn vectors(&self, topic: &str, port: &str) -> Result<(Vec<f64>, Vec<Vec<f64>>), ReadError> {
@@ -158,6 +158,13 @@ impl Recording {
         }
         if times.is_empty() {
             return Err(self.content(format!("no messages on {topic}")));
+        }
+        if let Some(k) = (1..times.len()).find(|&k| times[k] <= times[k - 1]) {
+            return Err(self.content(format!(
+                "{topic}: its log times do not increase (t = {} s, then {} s)",
+                times[k - 1],
+                times[k]
+            )));
         }
         Ok((times, values))
     }

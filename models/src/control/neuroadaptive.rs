@@ -380,7 +380,7 @@ mod tests {
         let mut sample = ReferenceSample::zeros(2);
         let samples: Vec<Vec<f64>> = (0..=(placed_s * 1e3) as usize)
             .map(|k| {
-                reference.sample(k as f64 * 1e-3, &mut sample);
+                reference.sample(k as f64 * 1e-3, &mut sample).unwrap();
                 let mut x = vec![0.0; 14];
                 planned_augmented_state(&robot, &sample, &mut x);
                 x

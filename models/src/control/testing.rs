@@ -3,7 +3,7 @@
 use super::{ControlInput, Controller};
 use crate::plant::{FlexibleJointArm, Plant};
 use crate::port::Signals;
-use crate::reference::{Reference, ReferenceSample};
+use crate::reference::{Reference, ReferenceError, ReferenceSample};
 
 /// A closed-loop run, sampled at every controller sample.
 pub(crate) struct Run {
@@ -52,7 +52,9 @@ pub(crate) fn simulate(
     let steps = (duration_s / dt_s).round() as usize;
     for k in 0..=steps {
         let t_s = k as f64 * dt_s;
-        reference.sample(t_s, &mut sample);
+        reference
+            .sample(t_s, &mut sample)
+            .expect("a sine is defined everywhere");
         plant.output(&mut y);
         let input = ControlInput {
             t_s,
@@ -89,7 +91,7 @@ impl Reference for Sine {
         self.centre.len()
     }
 
-    fn sample(&self, t_s: f64, out: &mut ReferenceSample) {
+    fn sample(&self, t_s: f64, out: &mut ReferenceSample) -> Result<(), ReferenceError> {
         let (s, c) = (self.omega * t_s).sin_cos();
         let w = self.omega;
         for i in 0..self.dim() {
@@ -99,6 +101,7 @@ impl Reference for Sine {
             out.qdd[i] = -a * w * w * s;
             out.qddd[i] = -a * w * w * w * c;
         }
+        Ok(())
     }
 
     fn start_s(&self) -> f64 {

@@ -136,7 +136,9 @@ fn plan_and_check(example: &examples::Example) -> (Solution, Vec<(&'static str, 
     ];
     let mut clearance = f64::INFINITY;
     for i in 0..=2000 {
-        trajectory.sample(solution.tf_s * i as f64 / 2000.0, &mut sample);
+        trajectory
+            .sample(solution.tf_s * i as f64 / 2000.0, &mut sample)
+            .unwrap();
         clearance = clearance.min(cell.clearance_m(&sample.q));
         for (slot, (values, limits)) in [
             (&sample.qd, &task.velocity_limit_rad_per_s),
@@ -275,16 +277,16 @@ fn the_planned_reference_is_consistent_and_rests_outside_the_motion() {
         (0.5, 0.5 + solution.tf_s)
     );
     let mut s = ReferenceSample::zeros(1);
-    trajectory.sample(0.2, &mut s);
+    trajectory.sample(0.2, &mut s).unwrap();
     assert!(s.q[0].abs() < 1e-12 && (s.qd[0], s.qddd[0]) == (0.0, 0.0));
-    trajectory.sample(10.0, &mut s);
+    trajectory.sample(10.0, &mut s).unwrap();
     assert!((s.q[0] - 1.0).abs() < 1e-9 && s.qd[0] == 0.0);
     // Each derivative is the time derivative of the order below.
     let h = 1e-5;
     for t in [0.6, 0.9, 1.3, 1.9] {
         let at = |t: f64| {
             let mut s = ReferenceSample::zeros(1);
-            trajectory.sample(t, &mut s);
+            trajectory.sample(t, &mut s).unwrap();
             [s.q[0], s.qd[0], s.qdd[0], s.qddd[0]]
         };
         let (lo, mid, hi) = (at(t - h), at(t), at(t + h));

@@ -4,7 +4,7 @@
 use super::chebyshev::Grid;
 use super::problem::{Model, Problem};
 use super::scp::Solution;
-use crate::reference::{Reference, ReferenceSample};
+use crate::reference::{Reference, ReferenceError, ReferenceSample};
 
 /// A planned joint motion: q, q̇, q̈ and q⃛ at the knots, interpolated by
 /// barycentric Lagrange polynomials in between (seed eq. 5.16–5.21). The
@@ -74,7 +74,7 @@ impl Reference for Trajectory {
         self.dof
     }
 
-    fn sample(&self, t_s: f64, out: &mut ReferenceSample) {
+    fn sample(&self, t_s: f64, out: &mut ReferenceSample) -> Result<(), ReferenceError> {
         let tau = t_s - self.start_s;
         let last = self.grid.len() - 1;
         let mut l = vec![0.0; self.grid.len()];
@@ -90,7 +90,7 @@ impl Reference for Trajectory {
                     };
                 }
             }
-            return;
+            return Ok(());
         }
         self.grid.lagrange(Grid::zeta(tau, self.tf_s), &mut l);
         for (values, knots) in outputs.into_iter().zip(&self.knots) {
@@ -102,6 +102,7 @@ impl Reference for Trajectory {
                     .sum();
             }
         }
+        Ok(())
     }
 
     fn start_s(&self) -> f64 {

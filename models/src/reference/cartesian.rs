@@ -18,7 +18,7 @@
 use nalgebra::{DMatrix, DVector, Dyn, SVD, Vector3};
 use num_dual::Dual3_64;
 
-use super::{Profile, Reference, ReferenceSample};
+use super::{Profile, Reference, ReferenceError, ReferenceSample};
 use crate::dynamics::{tcp_jacobian, tcp_position};
 use crate::robot::Robot;
 
@@ -238,7 +238,7 @@ impl<P: Profile + Send> Reference for CartesianLine<P> {
 
     /// q = IK(p(s)); q̇ = J⁺ṗ; q̈ = J⁺(p̈ − [d²p/dt²]_{q̈=0}); q⃛ likewise,
     /// with ṗ = (p₁ − p₀)ṡ for every point the IK moves, and so on.
-    fn sample(&self, t_s: f64, out: &mut ReferenceSample) {
+    fn sample(&self, t_s: f64, out: &mut ReferenceSample) -> Result<(), ReferenceError> {
         let [s, ds, dds, ddds] = self.profile.eval(t_s - self.start_s);
         let along = |rate: f64| {
             let step = (self.to_m - self.from_m) * rate;
@@ -249,7 +249,7 @@ impl<P: Profile + Send> Reference for CartesianLine<P> {
         };
         let q = self
             .joints_at(s)
-            .unwrap_or_else(|| panic!("the line leaves the arm's reach at s = {s}"));
+            .ok_or(ReferenceError::Unreachable { t_s, s })?;
         let j = points_jacobian(&self.robot, &q, &self.points).svd(true, true);
         let qd = solve_min_norm(&j, &along(ds));
         let zero = vec![0.0; q.len()];
@@ -265,6 +265,7 @@ impl<P: Profile + Send> Reference for CartesianLine<P> {
         out.qd.copy_from_slice(&qd);
         out.qdd.copy_from_slice(&qdd);
         out.qddd.copy_from_slice(&qddd);
+        Ok(())
     }
 
     fn start_s(&self) -> f64 {
@@ -304,7 +305,7 @@ mod tests {
         let n = r.dim();
         let sample = |t: f64| {
             let mut s = ReferenceSample::zeros(n);
-            r.sample(t, &mut s);
+            r.sample(t, &mut s).unwrap();
             s
         };
         let h = 1e-5;
@@ -399,8 +400,8 @@ mod tests {
         let (mut arc_worst, mut joint_worst) = (0.0f64, 0.0f64);
         for k in 0..=2000 {
             let t = 0.1 + 1.4 * k as f64 / 2000.0;
-            arc.sample(t, &mut a);
-            joint.sample(t, &mut j);
+            arc.sample(t, &mut a).unwrap();
+            joint.sample(t, &mut j).unwrap();
             arc_worst = arc_worst.max(arc.distance_from_path(&a.q));
             joint_worst = joint_worst.max(arc.distance_from_path(&j.q));
         }
@@ -415,8 +416,8 @@ mod tests {
         );
         // Both end at the same place, at rest.
         assert_eq!(arc.end_s(), joint.end_s());
-        arc.sample(arc.end_s() + 0.1, &mut a);
-        joint.sample(joint.end_s() + 0.1, &mut j);
+        arc.sample(arc.end_s() + 0.1, &mut a).unwrap();
+        joint.sample(joint.end_s() + 0.1, &mut j).unwrap();
         for i in 0..2 {
             assert!((a.q[i] - j.q[i]).abs() < 1e-9 && a.qd[i].abs() < 1e-12);
         }

@@ -10,7 +10,7 @@
 //! d/dt, so velocity, acceleration and jerk stay exact.
 
 use super::{Mode, Shaper};
-use crate::reference::{Profile, Reference, ReferenceSample};
+use crate::reference::{Profile, Reference, ReferenceError, ReferenceSample};
 
 /// A profile that can be shared between threads and boxed.
 pub type BoxedProfile = Box<dyn Profile + Send + Sync>;
@@ -90,13 +90,13 @@ impl<R: Reference> Reference for ShapedReference<R> {
         self.base.dim()
     }
 
-    fn sample(&self, t_s: f64, out: &mut ReferenceSample) {
+    fn sample(&self, t_s: f64, out: &mut ReferenceSample) -> Result<(), ReferenceError> {
         let mut one = self.scratch.lock().expect("not poisoned");
         for v in [&mut out.q, &mut out.qd, &mut out.qdd, &mut out.qddd] {
             v.fill(0.0);
         }
         for impulse in self.shaper.impulses() {
-            self.base.sample(t_s - impulse.t_s, &mut one);
+            self.base.sample(t_s - impulse.t_s, &mut one)?;
             let parts = [
                 (&mut out.q, &one.q),
                 (&mut out.qd, &one.qd),
@@ -109,6 +109,7 @@ impl<R: Reference> Reference for ShapedReference<R> {
                 }
             }
         }
+        Ok(())
     }
 
     fn start_s(&self) -> f64 {
