@@ -171,7 +171,8 @@ pub fn start(
             archive::check(&setup.fmu).map_err(|e| e.to_string())?;
             let python = match python {
                 Some(python) => python.to_path_buf(),
-                None => crate::pyenv::python(&worker::project_root()).map_err(|e| e.to_string())?,
+                None => crate::pyenv::python(&crate::pyenv::default_venv())
+                    .map_err(|e| e.to_string())?,
             };
             let (worker, initial) =
                 worker::Worker::start(&python, setup, step_timeout).map_err(|e| e.to_string())?;

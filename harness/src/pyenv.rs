@@ -1,18 +1,19 @@
-//! The project-local Python environment that settle's Python tools run in.
+//! The Python environment that settle's Python tools run in.
 //!
-//! Python checkers such as `tests/python/check_mcap.py` need the packages pinned in
-//! `harness/python/requirements.txt`. [`python`] returns the interpreter to run them
-//! with: `$SETTLE_PYTHON` when it is set, otherwise `<root>/.venv/bin/python`, a
-//! virtual environment that is created on first use and re-created whenever the
-//! requirements file changes.
+//! The fmpy backend and checkers such as `tests/python/check_mcap.py` need the
+//! packages pinned in `harness/python/requirements.txt`, which is built into the
+//! binary. [`python`] returns the interpreter to run them with: `$SETTLE_PYTHON` when
+//! it is set, otherwise the `bin/python` of a virtual environment ([`default_venv`]:
+//! `$SETTLE_VENV`, the checkout's `.venv`, or one in the user's cache) that is created
+//! on first use and re-created whenever the requirements change.
 //!
 //! The environment is built in a temporary sibling folder and renamed into place, so
-//! several test processes may ask for it at once: each sees either no `.venv`, an old
-//! one, or a complete one, never a half-built one. A process that loses the race uses
-//! the winner's environment and deletes its own.
+//! several test processes may ask for it at once: each sees either no environment, an
+//! old one, or a complete one, never a half-built one. A process that loses the race
+//! uses the winner's environment and deletes its own.
 //!
-//! `.venv` belongs to settle: one without a matching `settle-requirements.txt` stamp
-//! (including one made by hand) is deleted and replaced.
+//! The folder belongs to settle: one without a matching `settle-requirements.txt`
+//! stamp (including one made by hand) is deleted and replaced.
 //!
 //! Run tools as `.venv/bin/python -m …` or `.venv/bin/python script.py`: the scripts in
 //! `.venv/bin/` (like `pip`) name the temporary folder in their `#!` line and do not
@@ -27,9 +28,12 @@ use std::sync::Mutex;
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::time::Instant;
 
-/// The requirements file, relative to the project root.
-const REQUIREMENTS: &str = "harness/python/requirements.txt";
-/// The virtual environment's folder, relative to the project root.
+/// The pinned requirements, built in: the binary needs no checkout to make its
+/// environment.
+const REQUIREMENTS: &[u8] = include_bytes!("../python/requirements.txt");
+/// Where the requirements come from, for messages.
+const REQUIREMENTS_FILE: &str = "harness/python/requirements.txt";
+/// The virtual environment's folder in a checkout.
 const VENV: &str = ".venv";
 /// The copy of the requirements file written into the venv after a successful install.
 const STAMP: &str = "settle-requirements.txt";
@@ -49,7 +53,7 @@ pub enum PyEnvError {
     #[error(
         "SETTLE_PYTHON is set to `{}`, which does not exist: point it at a Python \
          interpreter that has the packages of harness/python/requirements.txt, or unset \
-         it to use the project's own .venv",
+         it to use settle's own environment",
         path.display()
     )]
     SettlePythonMissing {
@@ -57,22 +61,9 @@ pub enum PyEnvError {
         path: PathBuf,
     },
 
-    /// The requirements file could not be read.
-    #[error(
-        "cannot read the Python requirements `{}`: {source}; is the project root right \
-         (it must hold harness/python/requirements.txt)?",
-        path.display()
-    )]
-    Requirements {
-        /// The requirements file.
-        path: PathBuf,
-        /// Why it could not be read.
-        source: io::Error,
-    },
-
     /// The base interpreter (to make the venv with) could not be started.
     #[error(
-        "cannot run the base Python `{}` to create .venv: {source}; install Python 3 \
+        "cannot run the base Python `{}` to create settle's environment: {source}; install Python 3 \
          (with its venv module) or set SETTLE_BASE_PYTHON to an interpreter, or set \
          SETTLE_PYTHON to one that already has the requirements",
         python.display()
@@ -105,9 +96,9 @@ pub enum PyEnvError {
 
     /// `pip install -r requirements.txt` failed.
     #[error(
-        "`pip install -r {}` into a new .venv failed ({status}); pip's last output:\n\
+        "`pip install -r {}` into a new environment failed ({status}); pip's last output:\n\
          {output}\nCheck that PyPI can be reached and that the pins in the requirements \
-         file exist for this Python, then run again (nothing was changed in .venv)",
+         file exist for this Python, then run again (the environment in use was not changed)",
         requirements.display()
     )]
     Pip {
@@ -131,7 +122,8 @@ pub enum PyEnvError {
     /// A file-system operation on the environment's folders failed.
     #[error(
         "cannot {action} `{}`: {source}; check the permissions and free space of the \
-         project folder, or delete .venv and .venv.* there and run again",
+         environment's folder, or delete the environment and its `.tmp-`/`.old-` siblings \
+         and run again",
         path.display()
     )]
     Io {
@@ -150,33 +142,53 @@ pub enum PyEnvError {
         path.display()
     )]
     Contended {
-        /// The `.venv` folder.
+        /// The environment's folder.
         path: PathBuf,
     },
 }
 
-/// The interpreter to use: `$SETTLE_PYTHON` if set (must exist; checked), else the
-/// project-local virtual environment `<root>/.venv`, created on first use from
-/// `<root>/harness/python/requirements.txt`.
+/// The interpreter to use: `$SETTLE_PYTHON` if set (must exist; checked), else that
+/// of the virtual environment in the folder `venv`, created on first use from the
+/// built-in requirements.
 ///
 /// A `$SETTLE_PYTHON` without a `/` is looked up on `PATH`; an empty one counts as
-/// unset. The venv is up to date when `<root>/.venv/settle-requirements.txt` (the copy
-/// written after its install) equals the requirements file byte for byte and
-/// `<root>/.venv/bin/python` exists; otherwise it is rebuilt with the base interpreter
-/// `$SETTLE_BASE_PYTHON` (or `python3` on `PATH`) and `pip`, which needs the Python
-/// Package Index and takes about a minute. Progress goes to standard error. Safe to call
-/// from many threads and processes at once.
+/// unset. The venv is up to date when `venv/settle-requirements.txt` (the copy written
+/// after its install) equals the requirements byte for byte and `venv/bin/python`
+/// exists; otherwise it is rebuilt with the base interpreter `$SETTLE_BASE_PYTHON` (or
+/// `python3` on `PATH`) and `pip`, which needs the Python Package Index and takes about
+/// a minute. Progress goes to standard error. Safe to call from many threads and
+/// processes at once.
 ///
 /// # Errors
 ///
 /// [`PyEnvError::SettlePythonMissing`] when `$SETTLE_PYTHON` names no file; otherwise
-/// when the requirements file cannot be read, the base interpreter, `venv` or `pip`
-/// fail (with the tail of their output), or the folders cannot be written or renamed.
-pub fn python(project_root: &Path) -> Result<PathBuf, PyEnvError> {
+/// when the base interpreter, `venv` or `pip` fail (with the tail of their output), or
+/// the folders cannot be written or renamed.
+pub fn python(venv: &Path) -> Result<PathBuf, PyEnvError> {
     match std::env::var_os("SETTLE_PYTHON") {
         Some(value) if !value.is_empty() => settle_python(&value),
-        _ => ensure_venv(project_root),
+        _ => ensure_venv(venv, REQUIREMENTS),
     }
+}
+
+/// Where settle's environment lives: `$SETTLE_VENV` if set; else the `.venv` of the
+/// checkout this binary was built in, while that checkout is there; else
+/// `settle/venv` in the user's cache (`$XDG_CACHE_HOME`, or `~/.cache`), so that a
+/// binary copied elsewhere or installed with `cargo install` keeps its fmpy backend.
+pub fn default_venv() -> PathBuf {
+    if let Some(venv) = std::env::var_os("SETTLE_VENV").filter(|v| !v.is_empty()) {
+        return PathBuf::from(venv);
+    }
+    let checkout = Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
+    if checkout.join(REQUIREMENTS_FILE).is_file() {
+        return checkout.join(VENV);
+    }
+    let cache = std::env::var_os("XDG_CACHE_HOME")
+        .filter(|v| !v.is_empty())
+        .map(PathBuf::from)
+        .or_else(|| std::env::var_os("HOME").map(|home| Path::new(&home).join(".cache")))
+        .unwrap_or_else(std::env::temp_dir);
+    cache.join("settle").join("venv")
 }
 
 /// Checks the value of `$SETTLE_PYTHON` and returns the interpreter it names.
@@ -217,75 +229,79 @@ fn is_up_to_date(venv: &Path, requirements: &[u8]) -> bool {
         && fs::read(venv.join(STAMP)).is_ok_and(|stamp| stamp == requirements)
 }
 
-/// Returns the project venv's interpreter, building the venv first if it is missing or
-/// stale.
-fn ensure_venv(root: &Path) -> Result<PathBuf, PyEnvError> {
-    let requirements_path = root.join(REQUIREMENTS);
-    let read_requirements = || {
-        fs::read(&requirements_path).map_err(|source| PyEnvError::Requirements {
-            path: requirements_path.clone(),
-            source,
-        })
-    };
-    let venv = root.join(VENV);
-
+/// Returns the interpreter of the venv in `venv`, building the venv from
+/// `requirements` first if it is missing or stale.
+fn ensure_venv(venv: &Path, requirements: &[u8]) -> Result<PathBuf, PyEnvError> {
     // Quick path, without the lock.
-    let requirements = read_requirements()?;
-    if is_up_to_date(&venv, &requirements) {
-        return Ok(venv_python(&venv));
+    if is_up_to_date(venv, requirements) {
+        return Ok(venv_python(venv));
     }
 
     let _guard = BUILD_LOCK
         .lock()
         .unwrap_or_else(std::sync::PoisonError::into_inner);
     // Another thread of this process may have built it while we waited.
-    let requirements = read_requirements()?;
-    if is_up_to_date(&venv, &requirements) {
-        return Ok(venv_python(&venv));
+    if is_up_to_date(venv, requirements) {
+        return Ok(venv_python(venv));
     }
 
     let started = Instant::now();
-    if venv.exists() {
-        eprintln!(
-            "settle: re-creating the Python environment in .venv because {REQUIREMENTS} \
-             changed (about a minute)…"
-        );
+    let why = if venv.exists() {
+        format!("because {REQUIREMENTS_FILE} changed")
     } else {
-        eprintln!(
-            "settle: creating the Python environment in .venv from {REQUIREMENTS} \
-             (first use, about a minute)…"
-        );
+        "(first use)".to_string()
+    };
+    eprintln!(
+        "settle: making the Python environment in {} {why}, about a minute…",
+        venv.display()
+    );
+    if let Some(parent) = venv.parent() {
+        fs::create_dir_all(parent).map_err(|source| PyEnvError::Io {
+            action: "create",
+            path: parent.to_path_buf(),
+            source,
+        })?;
     }
-
-    let tmp = unique_sibling(root, "tmp");
-    let built = build(&tmp, &requirements_path, &requirements)
-        .and_then(|()| install(root, &tmp, &requirements));
+    let tmp = unique_sibling(venv, "tmp");
+    let built = build(&tmp, requirements).and_then(|()| install(venv, &tmp, requirements));
     if built.is_err() {
         let _ = fs::remove_dir_all(&tmp);
     }
     match built? {
         Installed::Ours => eprintln!(
-            "settle: the Python environment in .venv is ready ({:.0} s)",
+            "settle: the Python environment in {} is ready ({:.0} s)",
+            venv.display(),
             started.elapsed().as_secs_f64()
         ),
         Installed::Theirs => eprintln!(
-            "settle: another process made .venv meanwhile; using that one ({:.0} s)",
+            "settle: another process made {} meanwhile; using that one ({:.0} s)",
+            venv.display(),
             started.elapsed().as_secs_f64()
         ),
     }
-    sweep_leftovers(root);
-    Ok(venv_python(&venv))
+    sweep_leftovers(venv);
+    Ok(venv_python(venv))
 }
 
-/// A fresh `<root>/.venv.<kind>-<pid>-<n>` path.
-fn unique_sibling(root: &Path, kind: &str) -> PathBuf {
+/// A fresh `<venv>.<kind>-<pid>-<n>` path beside `venv`.
+fn unique_sibling(venv: &Path, kind: &str) -> PathBuf {
     let n = COUNTER.fetch_add(1, Ordering::Relaxed);
-    root.join(format!("{VENV}.{kind}-{}-{n}", std::process::id()))
+    venv.with_file_name(format!(
+        "{}.{kind}-{}-{n}",
+        folder_name(venv),
+        std::process::id()
+    ))
+}
+
+/// The last part of the folder `venv`'s path.
+fn folder_name(venv: &Path) -> String {
+    venv.file_name()
+        .map_or_else(|| VENV.to_string(), |n| n.to_string_lossy().into_owned())
 }
 
 /// Makes a venv in `dir` (which should not exist), installs the requirements into it and
 /// writes the stamp.
-fn build(dir: &Path, requirements_path: &Path, requirements: &[u8]) -> Result<(), PyEnvError> {
+fn build(dir: &Path, requirements: &[u8]) -> Result<(), PyEnvError> {
     if dir.exists() {
         fs::remove_dir_all(dir).map_err(|source| PyEnvError::Io {
             action: "remove the leftover folder",
@@ -317,6 +333,12 @@ fn build(dir: &Path, requirements_path: &Path, requirements: &[u8]) -> Result<()
         });
     }
 
+    let requirements_path = dir.join("requirements.txt");
+    fs::write(&requirements_path, requirements).map_err(|source| PyEnvError::Io {
+        action: "write",
+        path: requirements_path.clone(),
+        source,
+    })?;
     let python = venv_python(dir);
     let output = Command::new(&python)
         .args([
@@ -327,7 +349,7 @@ fn build(dir: &Path, requirements_path: &Path, requirements: &[u8]) -> Result<()
             "--no-input",
             "-r",
         ])
-        .arg(requirements_path)
+        .arg(&requirements_path)
         .stdin(Stdio::null())
         .output()
         .map_err(|source| PyEnvError::Spawn {
@@ -336,7 +358,7 @@ fn build(dir: &Path, requirements_path: &Path, requirements: &[u8]) -> Result<()
         })?;
     if !output.status.success() {
         return Err(PyEnvError::Pip {
-            requirements: requirements_path.to_path_buf(),
+            requirements: requirements_path,
             status: output.status.to_string(),
             output: output_tail(&output),
         });
@@ -360,32 +382,31 @@ enum Installed {
     Theirs,
 }
 
-/// Puts the finished venv `tmp` in place as `<root>/.venv`, replacing a stale one; if an
-/// up-to-date `.venv` appears meanwhile, deletes `tmp` and keeps that one.
+/// Puts the finished venv `tmp` in place as `venv`, replacing a stale one; if an
+/// up-to-date one appears meanwhile, deletes `tmp` and keeps that one.
 ///
-/// A rename of a folder onto an existing non-empty folder fails, so the stale `.venv` is
-/// first renamed aside (to a unique `.venv.old-…`) and deleted; both renames are atomic,
-/// so other processes never see a partial `.venv`.
-fn install(root: &Path, tmp: &Path, requirements: &[u8]) -> Result<Installed, PyEnvError> {
-    let venv = root.join(VENV);
+/// A rename of a folder onto an existing non-empty folder fails, so the stale one is
+/// first renamed aside (to a unique `<venv>.old-…`) and deleted; both renames are
+/// atomic, so other processes never see a partial environment.
+fn install(venv: &Path, tmp: &Path, requirements: &[u8]) -> Result<Installed, PyEnvError> {
     for _attempt in 0..10 {
-        if is_up_to_date(&venv, requirements) {
+        if is_up_to_date(venv, requirements) {
             remove_quietly(tmp);
             return Ok(Installed::Theirs);
         }
-        match fs::rename(tmp, &venv) {
+        match fs::rename(tmp, venv) {
             Ok(()) => return Ok(Installed::Ours),
             Err(_) if venv.exists() => {
-                // A stale `.venv` (or one that just appeared): move it aside, then retry.
-                let aside = unique_sibling(root, "old");
-                match fs::rename(&venv, &aside) {
+                // A stale environment (or one that just appeared): move it aside, then retry.
+                let aside = unique_sibling(venv, "old");
+                match fs::rename(venv, &aside) {
                     Ok(()) => remove_quietly(&aside),
                     // Someone else moved it first: look again.
                     Err(e) if e.kind() == io::ErrorKind::NotFound => {}
                     Err(source) => {
                         return Err(PyEnvError::Io {
                             action: "move the old environment aside from",
-                            path: venv,
+                            path: venv.to_path_buf(),
                             source,
                         });
                     }
@@ -393,14 +414,16 @@ fn install(root: &Path, tmp: &Path, requirements: &[u8]) -> Result<Installed, Py
             }
             Err(source) => {
                 return Err(PyEnvError::Io {
-                    action: "rename the new environment to .venv",
+                    action: "rename into place the new environment",
                     path: tmp.to_path_buf(),
                     source,
                 });
             }
         }
     }
-    Err(PyEnvError::Contended { path: venv })
+    Err(PyEnvError::Contended {
+        path: venv.to_path_buf(),
+    })
 }
 
 /// Deletes a folder, ignoring errors (it is only disk space if this fails).
@@ -408,19 +431,23 @@ fn remove_quietly(dir: &Path) {
     let _ = fs::remove_dir_all(dir);
 }
 
-/// Deletes `.venv.old-*` folders and the `.venv.tmp-<pid>-*` folders of processes that are
-/// gone (on systems with `/proc`), left behind by killed runs.
-fn sweep_leftovers(root: &Path) {
-    let Ok(entries) = fs::read_dir(root) else {
+/// Deletes the `<venv>.old-*` folders beside `venv` and the `<venv>.tmp-<pid>-*` folders
+/// of processes that are gone (on systems with `/proc`), left behind by killed runs.
+fn sweep_leftovers(venv: &Path) {
+    let Some(Ok(entries)) = venv.parent().map(fs::read_dir) else {
         return;
     };
+    let (old, tmp) = (
+        format!("{}.old-", folder_name(venv)),
+        format!("{}.tmp-", folder_name(venv)),
+    );
     let have_proc = Path::new("/proc/self").exists();
     for entry in entries.flatten() {
         let name = entry.file_name();
         let name = name.to_string_lossy();
-        let stale = if name.starts_with(".venv.old-") {
+        let stale = if name.starts_with(&old) {
             true
-        } else if let Some(rest) = name.strip_prefix(".venv.tmp-") {
+        } else if let Some(rest) = name.strip_prefix(&tmp) {
             let pid = rest.split('-').next().unwrap_or("");
             have_proc
                 && !pid.is_empty()
@@ -501,22 +528,15 @@ mod tests {
     #[test]
     fn up_to_date_venv_is_used_without_building() {
         let root = tempfile::tempdir().unwrap();
-        fs::create_dir_all(root.path().join("harness/python")).unwrap();
-        fs::write(root.path().join(REQUIREMENTS), REQS).unwrap();
-        let venv = root.path().join(VENV);
+        let venv = root.path().join("somewhere/venv");
         fake_venv(&venv, Some(REQS));
-        assert_eq!(ensure_venv(root.path()).unwrap(), venv_python(&venv));
+        assert_eq!(ensure_venv(&venv, REQS).unwrap(), venv_python(&venv));
     }
 
     #[test]
-    fn missing_requirements_file_is_reported() {
-        let root = tempfile::tempdir().unwrap();
-        let err = ensure_venv(root.path()).unwrap_err();
-        assert!(matches!(err, PyEnvError::Requirements { .. }), "{err:?}");
-        assert!(
-            err.to_string().contains("harness/python/requirements.txt"),
-            "{err}"
-        );
+    fn the_built_in_requirements_are_the_files() {
+        let file = Path::new(env!("CARGO_MANIFEST_DIR")).join("python/requirements.txt");
+        assert_eq!(fs::read(file).unwrap(), REQUIREMENTS);
     }
 
     #[test]
@@ -552,9 +572,12 @@ mod tests {
     #[test]
     fn install_renames_into_place() {
         let root = tempfile::tempdir().unwrap();
-        let tmp = unique_sibling(root.path(), "tmp");
+        let tmp = unique_sibling(&root.path().join(VENV), "tmp");
         fake_venv(&tmp, Some(REQS));
-        assert_eq!(install(root.path(), &tmp, REQS).unwrap(), Installed::Ours);
+        assert_eq!(
+            install(&root.path().join(VENV), &tmp, REQS).unwrap(),
+            Installed::Ours
+        );
         assert!(!tmp.exists());
         assert!(is_up_to_date(&root.path().join(VENV), REQS));
     }
@@ -565,9 +588,9 @@ mod tests {
         let venv = root.path().join(VENV);
         fake_venv(&venv, Some(b"old requirements"));
         fs::write(venv.join("marker"), b"old").unwrap();
-        let tmp = unique_sibling(root.path(), "tmp");
+        let tmp = unique_sibling(&venv, "tmp");
         fake_venv(&tmp, Some(REQS));
-        assert_eq!(install(root.path(), &tmp, REQS).unwrap(), Installed::Ours);
+        assert_eq!(install(&venv, &tmp, REQS).unwrap(), Installed::Ours);
         assert!(is_up_to_date(&venv, REQS));
         assert!(!venv.join("marker").exists());
         let names: Vec<_> = fs::read_dir(root.path())
@@ -583,9 +606,9 @@ mod tests {
         let venv = root.path().join(VENV);
         fake_venv(&venv, Some(REQS));
         fs::write(venv.join("marker"), b"theirs").unwrap();
-        let tmp = unique_sibling(root.path(), "tmp");
+        let tmp = unique_sibling(&venv, "tmp");
         fake_venv(&tmp, Some(REQS));
-        assert_eq!(install(root.path(), &tmp, REQS).unwrap(), Installed::Theirs);
+        assert_eq!(install(&venv, &tmp, REQS).unwrap(), Installed::Theirs);
         assert!(!tmp.exists(), "ours is deleted");
         assert!(venv.join("marker").exists(), "theirs is kept");
     }
@@ -608,7 +631,7 @@ mod tests {
         if !Path::new("/proc/self").exists() {
             fs::remove_dir(&dead).unwrap();
         }
-        sweep_leftovers(root.path());
+        sweep_leftovers(&root.path().join(VENV));
         let mut names: Vec<_> = fs::read_dir(root.path())
             .unwrap()
             .map(|e| e.unwrap().file_name().into_string().unwrap())

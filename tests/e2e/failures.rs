@@ -47,7 +47,8 @@ fn a_recording_made_wrong_is_refused_by_every_reader_with_exit_2_and_a_message()
     w.write("good.toml", BASE);
     assert_exit(&w.scenario(&["run", "good.toml", "--out", "good.mcap"]), 0);
     let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
-    let python = harness::pyenv::python(root).expect("the project's Python environment");
+    let python =
+        harness::pyenv::python(&root.join(".venv")).expect("the project's Python environment");
     // Each way of being wrong, the commands that read what it breaks, and
     // what their message says.
     let scoring = ["metrics", "report", "compare"];

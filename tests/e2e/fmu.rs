@@ -25,7 +25,7 @@ fn bundled(name: &str) -> String {
 
 /// The project's Python (the pinned venv, with fmpy and pythonfmu).
 fn python() -> PathBuf {
-    harness::pyenv::python(root()).expect("the project's Python environment")
+    harness::pyenv::python(&root().join(".venv")).expect("the project's Python environment")
 }
 
 /// The `/plant/state` messages of a run, each port's values by name.
@@ -33,10 +33,10 @@ fn states(file: &Path) -> Vec<BTreeMap<String, Vec<f64>>> {
     signals(file, "/plant/state")
 }
 
-/// The largest relative deviation, port by port and element by element,
-/// of the FMU run `fmu`'s ports from the native run `native`'s (the FMU
-/// maps a subset of the plant's ports; each must be in `native`).
-fn max_relative_deviation(native: &Path, fmu: &Path) -> f64 {
+/// Asserts that every port of the FMU run `fmu` (the FMU maps a subset of
+/// the plant's ports; each must be in `native`) equals the native run
+/// `native`'s bit for bit, tick by tick.
+fn assert_bit_for_bit(native: &Path, fmu: &Path) {
     let (a, b) = (states(native), states(fmu));
     assert_eq!(a.len(), b.len(), "different numbers of ticks");
     assert!(
@@ -44,17 +44,18 @@ fn max_relative_deviation(native: &Path, fmu: &Path) -> f64 {
         "{:?}",
         b[0]
     );
-    let mut worst = 0.0_f64;
-    for (y, x) in b.iter().zip(&a) {
+    for (tick, (y, x)) in b.iter().zip(&a).enumerate() {
         for (port, ys) in y {
             let xs = x.get(port).unwrap_or_else(|| panic!("no port {port}"));
-            for (&u, &v) in xs.iter().zip(ys) {
-                let scale = u.abs().max(v.abs()).max(1e-12);
-                worst = worst.max((u - v).abs() / scale);
-            }
+            let bits = |v: &[f64]| v.iter().map(|u| u.to_bits()).collect::<Vec<u64>>();
+            assert_eq!(
+                bits(xs),
+                bits(ys),
+                "{}: {port} at tick {tick}: {xs:?} natively, {ys:?} from the FMU",
+                fmu.display()
+            );
         }
     }
-    worst
 }
 
 /// Runs `scenario` into `out` in `w`, expecting exit code `code`; returns stdout.
@@ -66,19 +67,15 @@ fn run(w: &Workdir, scenario: &str, out: &str, code: i32) -> String {
 
 /// Runs the bundled scenario `plant` (a plant settle builds) and `fmpy`
 /// and `native` (its plant exported as an FMU, on either backend), and
-/// checks that the FMU runs follow the plant's trajectory; returns the
-/// plant run's recording.
+/// checks that the FMU runs follow the plant's trajectory bit for bit;
+/// returns the plant run's recording.
 fn assert_fmus_follow(w: &Workdir, plant: &str, fmpy: &str, native: &str) -> PathBuf {
     run(w, &bundled(plant), "plant.mcap", 0);
     run(w, &bundled(fmpy), "fmpy.mcap", 0);
     run(w, &bundled(native), "native.mcap", 0);
     let plant = w.path().join("plant.mcap");
     for fmu in ["fmpy.mcap", "native.mcap"] {
-        let deviation = max_relative_deviation(&plant, &w.path().join(fmu));
-        assert!(
-            deviation <= 1e-9,
-            "{fmu}: max relative deviation {deviation:e}"
-        );
+        assert_bit_for_bit(&plant, &w.path().join(fmu));
     }
     plant
 }
@@ -95,6 +92,69 @@ fn the_flexible_joint_its_fmu_through_fmpy_and_natively_give_the_same_trajectory
     // Not trivially equal: the joint moved.
     let last = states(&plant).pop().unwrap();
     assert!(last["q"][0] > 0.9, "{last:?}");
+}
+
+#[test]
+fn a_binary_copied_out_of_the_checkout_runs_an_fmu_through_fmpy() {
+    // The binary and the FMU library beside it, as a container image or
+    // `cargo install` has them; the environment where SETTLE_VENV says.
+    let w = Workdir::new();
+    let bin = w.path().join("opt/settle/bin");
+    std::fs::create_dir_all(&bin).unwrap();
+    let built = Path::new(env!("CARGO_BIN_EXE_scenario"));
+    let library = built.parent().unwrap().join("deps/libsettle_fmu.so");
+    std::fs::copy(built, bin.join("scenario")).unwrap();
+    std::fs::copy(&library, bin.join("libsettle_fmu.so")).unwrap();
+    for name in ["fmu_flexible_joint_fmpy", "pd_step_flexible_joint"] {
+        std::fs::copy(bundled(name), w.path().join(format!("{name}.toml"))).unwrap();
+    }
+    let venv = python().parent().unwrap().parent().unwrap().to_path_buf();
+    let run = |out: &str, hide_checkout: bool| {
+        let scenario = bin.join("scenario");
+        let args = ["run", "fmu_flexible_joint_fmpy.toml", "--out", out];
+        let mut command = if hide_checkout {
+            // A mount namespace in which the checkout is an empty folder and
+            // the environment is bound elsewhere: nothing of the build's
+            // tree is left to find.
+            let seen = w.path().join("venv");
+            std::fs::create_dir_all(&seen).unwrap();
+            let mut command = Command::new("unshare");
+            command
+                .args([
+                    "-m",
+                    "sh",
+                    "-c",
+                    r#"mount --bind "$1" "$2" && mount -t tmpfs none "$3" && shift 3 && exec "$@""#,
+                    "sh",
+                ])
+                .arg(&venv)
+                .arg(&seen)
+                .arg(root())
+                .arg(&scenario)
+                .args(args)
+                .env("SETTLE_VENV", &seen);
+            command
+        } else {
+            let mut command = Command::new(&scenario);
+            command.args(args).env("SETTLE_VENV", &venv);
+            command
+        };
+        let output = command
+            .current_dir(w.path())
+            .env_remove("SETTLE_PYTHON")
+            .output()
+            .unwrap();
+        assert_exit(&output, 0);
+        let last = states(&w.path().join(out)).pop().unwrap();
+        assert!(last["q"][0] > 0.9, "{last:?}");
+    };
+    run("run.mcap", false);
+    let namespaces = Command::new("unshare").args(["-m", "true"]).status();
+    if namespaces.is_ok_and(|s| s.success()) {
+        run("hidden.mcap", true);
+    } else {
+        eprintln!("no mount namespace here (unshare -m): the checkout was not hidden");
+    }
 }
 
 #[test]
@@ -315,7 +375,7 @@ fn a_c_fmu_gives_the_same_run_on_both_backends_and_settles_where_the_physics_say
         );
     }
     let (native, fmpy) = (w.path().join("native.mcap"), w.path().join("fmpy.mcap"));
-    assert_eq!(max_relative_deviation(&native, &fmpy), 0.0);
+    assert_bit_for_bit(&native, &fmpy);
     let x = states(&native).pop().unwrap()["q"][0];
     assert!((x - 0.075).abs() < 1e-4, "x = {x}");
 }

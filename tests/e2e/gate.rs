@@ -217,7 +217,8 @@ print(json.dumps({"suites": len(suites), "tests": root.get("tests"),
                   "cases": cases}))
 "#;
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
-    let python = harness::pyenv::python(root).expect("the project's Python environment");
+    let python =
+        harness::pyenv::python(&root.join(".venv")).expect("the project's Python environment");
     let output = Command::new(python)
         .args(["-c", READ])
         .arg(file)

@@ -152,7 +152,8 @@ pub fn python_check(file: &Path, truncated: bool) -> serde_json::Value {
 /// The independent checker's report on `file` and its exit status.
 pub fn python_report(file: &Path, truncated: bool) -> (serde_json::Value, Option<i32>) {
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
-    let python = harness::pyenv::python(root).expect("the project's Python environment");
+    let python =
+        harness::pyenv::python(&root.join(".venv")).expect("the project's Python environment");
     let mut command = Command::new(python);
     command
         .arg(root.join("tests/python/check_mcap.py"))

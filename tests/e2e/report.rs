@@ -25,7 +25,8 @@ print(json.dumps(out))
 
 fn svg_check(dir: &Path) -> serde_json::Value {
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
-    let python = harness::pyenv::python(root).expect("the project's Python environment");
+    let python =
+        harness::pyenv::python(&root.join(".venv")).expect("the project's Python environment");
     let mut files: Vec<_> = std::fs::read_dir(dir)
         .unwrap()
         .map(|e| e.unwrap().path())

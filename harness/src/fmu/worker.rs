@@ -13,7 +13,7 @@
 
 use std::fmt::Display;
 use std::io::{Read, Write};
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::process::{Child, ChildStdin, ChildStdout, Command, Stdio};
 use std::time::Duration;
 
@@ -22,8 +22,11 @@ use rustix::event::{PollFd, PollFlags, Timespec, poll};
 use super::affinity::Pinned;
 use super::{Backend, FmuError, Setup, Value};
 
-/// The worker script, relative to the project root.
-const WORKER: &str = "harness/python/fmpy_worker.py";
+/// The worker script, built in: it is written into each worker's scratch
+/// folder, so the binary runs it without a checkout.
+const WORKER: &str = include_str!("../../python/fmpy_worker.py");
+/// The worker script's name in the scratch folder.
+const WORKER_FILE: &str = "fmpy_worker.py";
 /// How long the worker may take to start and to initialize the FMU.
 const STARTUP_TIMEOUT: Duration = Duration::from_secs(60);
 /// How long the worker may take to quit before it is killed.
@@ -32,15 +35,6 @@ const QUIT_TIMEOUT: Duration = Duration::from_secs(5);
 const STDERR_LOG: &str = "worker-stderr.log";
 /// How much of the worker's standard error an error keeps.
 const STDERR_TAIL_BYTES: usize = 2000;
-
-/// The project root this harness was built from (the worker script and the
-/// pinned requirements live there).
-pub fn project_root() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-        .parent()
-        .expect("the harness crate sits in the project root")
-        .to_path_buf()
-}
 
 /// A running fmpy worker with its FMU initialized.
 ///
@@ -84,9 +78,12 @@ impl Worker {
             .map_err(|e| fail(format!("cannot make the worker's scratch folder: {e}")))?;
         let stderr = std::fs::File::create(scratch.path().join(STDERR_LOG))
             .map_err(|e| fail(format!("cannot make the worker's log file: {e}")))?;
+        let script = scratch.path().join(WORKER_FILE);
+        std::fs::write(&script, WORKER)
+            .map_err(|e| fail(format!("cannot write the worker script: {e}")))?;
         let mut child = Command::new(python)
             .arg("-u")
-            .arg(project_root().join(WORKER))
+            .arg(&script)
             .env("TMPDIR", scratch.path())
             .stdin(Stdio::piped())
             .stdout(Stdio::piped())
