@@ -196,10 +196,23 @@ fn warn_if_cut(path: &Path, cut: Option<&Cut>) {
 const SCENARIOS_DIR: &str = "scenarios";
 
 /// The scenario files of arguments `names`: each resolved
-/// ([`resolve_scenario`]), or with none named every file in `scenarios/`.
+/// ([`resolve_scenario`]) and there, or with none named every file in
+/// `scenarios/`. A name that is neither a file nor a bundled scenario is
+/// refused with the bundled names closest to it.
 fn scenario_files(names: &[String]) -> Result<Vec<PathBuf>, Refusal> {
     if !names.is_empty() {
-        return Ok(names.iter().map(|s| resolve_scenario(s)).collect());
+        let files: Vec<PathBuf> = names.iter().map(|s| resolve_scenario(s)).collect();
+        let missing: Vec<String> = names
+            .iter()
+            .zip(&files)
+            .filter(|(_, file)| !file.exists())
+            .map(|(name, file)| no_such_scenario(name, file))
+            .collect();
+        return if missing.is_empty() {
+            Ok(files)
+        } else {
+            Err(Refusal::bad_input(missing.join("\nerror: ")))
+        };
     }
     let found = match harness::scenario::discover(Path::new(SCENARIOS_DIR)) {
         Ok(files) if !files.is_empty() => Ok(files),
@@ -207,6 +220,24 @@ fn scenario_files(names: &[String]) -> Result<Vec<PathBuf>, Refusal> {
         Err(e) => Err(format!("cannot read {SCENARIOS_DIR}/: {e}")),
     };
     found.map_err(Refusal::bad_input)
+}
+
+/// Why the scenario argument `name` (looked for at `file`) names nothing,
+/// with the bundled scenarios whose names are close to it.
+fn no_such_scenario(name: &str, file: &Path) -> String {
+    let bundled = harness::scenario::discover(Path::new(SCENARIOS_DIR)).unwrap_or_default();
+    let stems: Vec<String> = bundled
+        .iter()
+        .filter_map(|p| Some(p.file_stem()?.to_string_lossy().into_owned()))
+        .collect();
+    let stem = Path::new(name)
+        .file_stem()
+        .map_or(name.into(), |s| s.to_string_lossy());
+    format!(
+        "no scenario `{name}`: there is no file {}{}",
+        file.display(),
+        harness::similar::hint(&stem, stems.iter().map(String::as_str))
+    )
 }
 
 /// A scenario argument: a file if one exists at that path, else a name in

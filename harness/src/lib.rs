@@ -28,5 +28,6 @@ pub mod report;
 pub mod runner;
 pub mod scenario;
 pub mod scoring;
+pub mod similar;
 pub mod table;
 mod xml;

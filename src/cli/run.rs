@@ -104,7 +104,8 @@ pub fn run(args: Args) -> CommandOutcome {
             }
         }
     }
-    if !args.json {
+    // A table of no run is nothing to show: after errors alone, only they.
+    if !args.json && !recordings.is_empty() {
         print!("{}", table.render());
         for path in recordings {
             println!("recorded {}", path.display());

@@ -105,3 +105,33 @@ fn metrics_of_a_file_that_is_not_a_recording_is_bad_input() {
     assert_exit(&out, 2);
     assert!(text(&out).1.contains("x.mcap"));
 }
+
+#[test]
+fn a_misspelt_scenario_name_is_refused_with_the_close_ones_and_nothing_else() {
+    let w = Workdir::new();
+    for name in [
+        "pd_step_flexible_joint",
+        "pd_scurve_flexible_joint",
+        "plan_wafer_case1",
+    ] {
+        w.write(&format!("scenarios/{name}.toml"), BASE);
+    }
+    let out = w.scenario(&["run", "pd_step_flexibel_joint"]);
+    assert_exit(&out, 2);
+    let (stdout, stderr) = text(&out);
+    assert_eq!(stdout, "");
+    assert_eq!(
+        stderr.trim_end(),
+        "error: no scenario `pd_step_flexibel_joint`: there is no file \
+         scenarios/pd_step_flexibel_joint.toml; close matches: \"pd_step_flexible_joint\", \
+         \"pd_scurve_flexible_joint\""
+    );
+    assert!(!w.path().join("logs").exists(), "nothing was run");
+
+    // A file that exists but does not load: its located error, and no table.
+    w.write("bad.toml", &BASE.replace("kp = 300.0", "kp = \"high\""));
+    let bad = w.scenario(&["run", "bad.toml"]);
+    assert_exit(&bad, 2);
+    assert_eq!(text(&bad).0, "");
+    assert!(text(&bad).1.contains("bad.toml:"), "{}", text(&bad).1);
+}

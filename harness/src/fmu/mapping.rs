@@ -9,12 +9,6 @@ use std::path::Path;
 use super::{Value, archive};
 use crate::scenario::{FmuBackend, FmuPlantSpec, Problem, StartValue};
 
-/// How many close matches an unknown name is reported with.
-const CLOSE_MATCHES: usize = 3;
-/// How similar a name must be to count as a close match (normalized
-/// Damerau–Levenshtein similarity).
-const SIMILARITY: f64 = 0.5;
-
 /// A port and the value references of its elements, with their unit.
 #[derive(Debug, Clone, PartialEq)]
 pub struct PortMap {
@@ -243,28 +237,7 @@ fn start_value(
 
 /// A problem for a name the FMU does not have, with its closest names.
 fn unknown(description: &ModelDescription, name: &str, path: &str, allowed: &str) -> Problem {
-    let mut scored: Vec<(f64, &str)> = description
-        .variables
-        .iter()
-        .map(|v| {
-            (
-                strsim::normalized_damerau_levenshtein(name, &v.name),
-                v.name.as_str(),
-            )
-        })
-        .filter(|(s, _)| *s >= SIMILARITY)
-        .collect();
-    scored.sort_by(|a, b| b.0.total_cmp(&a.0));
-    let close: Vec<_> = scored
-        .iter()
-        .take(CLOSE_MATCHES)
-        .map(|(_, n)| format!("\"{n}\""))
-        .collect();
-    let hint = if close.is_empty() {
-        String::new()
-    } else {
-        format!("; close matches: {}", close.join(", "))
-    };
+    let hint = crate::similar::hint(name, description.variables.iter().map(|v| v.name.as_str()));
     problem(
         path,
         format!("the FMU has no variable \"{name}\"{hint}"),
