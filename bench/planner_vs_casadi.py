@@ -596,7 +596,7 @@ def solve_casadi(task: Task) -> dict:
 def solve_settle(binary: Path, scenario: Path) -> dict:
     """settle's planner, best of REPETITIONS runs of `scenario plan --json`."""
     if not binary.is_file():
-        raise ScenarioError(f"no settle binary at {binary} (cargo build --release -p harness)")
+        raise ScenarioError(f"no settle binary at {binary} (cargo build --release --bin scenario)")
     runs = []
     for _ in range(REPETITIONS):
         command = [str(binary), "plan", str(scenario), "--json"]

@@ -21,13 +21,14 @@
 ///    (fourth order fixes the first five terms) with γ_5…γ_8 chosen to
 ///    minimize max |R(ix) − e^{ix}| over 0 ≤ x ≤ 3.6 subject to
 ///    |R(ix)| ≤ 1 up to x = 4 ([`Rk84::STABLE_OMEGA_H`]): on the undamped
-///    oscillator ẍ = −ω²x, one step of ωh ≤ 3.6 loses at most 0.5 % of the
+///    oscillator ẍ = −ω²x, one step of ωh ≤ 3.6 loses at most 0.51 % of the
 ///    amplitude (ζ ≤ 1.6·10⁻³) and shifts the frequency by at most 0.16 %.
 /// 2. The fifteen a_i, b_i solving the eight conditions for fourth order on
 ///    nonlinear f (Butcher's trees up to order four) and those four γ_k: of
 ///    the solutions found with every stage time c_i in [0, 1], the one with
-///    the smallest fifth-order error coefficients (its b_i are all positive
-///    and its c_i increase).
+///    the smallest fifth-order error coefficients (its 2N coefficients b_i are
+///    all positive and its c_i increase; two of the Butcher weights they
+///    make, the first and the third, are negative).
 ///
 /// RK46-NL needed two steps for the 3.47 rad a 1 ms tick turns the UR16e's
 /// 552 Hz wrist mode, twelve evaluations of f, and shifted that mode's
@@ -74,7 +75,7 @@ impl Rk84 {
 
     /// The largest ω h of the accuracy the method was designed for: an
     /// oscillation of up to this phase per step keeps its frequency within
-    /// 0.16 % and loses at most 0.5 % of its amplitude.
+    /// 0.16 % and loses at most 0.51 % of its amplitude (0.508 % at 3.6).
     pub const ACCURATE_OMEGA_H: f64 = 3.6;
 
     /// An integrator for states of dimension `n`.
@@ -146,6 +147,23 @@ mod tests {
         let y = integrate(&[0.0, 1.0], omega_h, 1, f);
         assert!((y[0] - s).abs() < 1e-15 && (y[1] - c).abs() < 1e-15);
         (c.hypot(s), s.atan2(c).rem_euclid(std::f64::consts::TAU))
+    }
+
+    #[test]
+    fn the_2n_coefficients_are_positive_and_two_butcher_weights_are_not() {
+        // The Butcher weight of stage j: b_j + Σ_{i>j} b_i Π_{k=j+1..i} a_k
+        // (the increment stage j's rate reaches x through, in w).
+        let weights: Vec<f64> = (0..8)
+            .map(|j| {
+                (j..8)
+                    .map(|i| B[i] * A[j + 1..=i].iter().product::<f64>())
+                    .sum()
+            })
+            .collect();
+        assert!((weights.iter().sum::<f64>() - 1.0).abs() < 1e-14);
+        assert!(B.iter().all(|&b| b > 0.0));
+        let negative: Vec<usize> = (0..8).filter(|&j| weights[j] < 0.0).collect();
+        assert_eq!(negative, [0, 2], "{weights:?}");
     }
 
     #[test]

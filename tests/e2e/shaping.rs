@@ -147,9 +147,14 @@ duration_s = 0.1
         (found / expected_hz - 1.0).abs() < 0.01,
         "{found} Hz vs {expected_hz} Hz: {v}"
     );
-    // Light damping: the spring's D = 2 gives ζ ≈ D/(2√(K_s I)) ≈ 0.016.
+    // Light damping: the spring's D = 2 on the link's I = 2 against the
+    // series stiffness gives ζ = D/(2√(K I)) ≈ 0.016.
     let zeta = v["damping"].as_f64().unwrap();
-    assert!(zeta > 0.0 && zeta < 0.05, "{v}");
+    let expected_zeta = 2.0 / (2.0 * (series * 2.0f64).sqrt());
+    assert!(
+        (zeta / expected_zeta - 1.0).abs() < 0.2,
+        "ζ = {zeta}, D/(2√(K I)) = {expected_zeta}: {v}"
+    );
     let missing = w.scenario(&[
         "identify",
         "run.mcap",
@@ -329,4 +334,42 @@ fn identify_finds_two_modes_in_an_isotropic_payload_and_one_on_a_leaf_spring() {
     assert_eq!(two.len(), 2, "{isotropic:?}");
     assert!((two[0].0 / two[1].0 - 1.0).abs() > 0.02, "{isotropic:?}");
     assert!(two[1].1 > 0.2 * two[0].1, "{isotropic:?}");
+}
+
+#[test]
+fn the_bundled_payload_shapers_are_designed_on_the_mode_identify_finds_in_the_unshaped_run() {
+    let w = Workdir::new();
+    let scenarios = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios");
+    let unshaped = scenarios.join("rapier_ur16e_payload_unshaped.toml");
+    let run = w.scenario(&["run", unshaped.to_str().unwrap(), "--out", "unshaped.mcap"]);
+    assert_exit(&run, 0);
+    let out = w.scenario(&[
+        "identify",
+        "unshaped.mcap",
+        "--signal",
+        "/plant/state.payload_acceleration[0]",
+        "--json",
+    ]);
+    assert_exit(&out, 0);
+    let found = json(&out);
+    let (hz, zeta) = (
+        found["freq_hz"].as_f64().unwrap(),
+        found["damping"].as_f64().unwrap(),
+    );
+    let shaped = ["plain", "zero_time_delay", "modified_zero_time_delay"];
+    for method in shaped {
+        let file = scenarios.join(format!("rapier_ur16e_payload_zvd_{method}.toml"));
+        let (scenario, _) = harness::scenario::read(&file).unwrap();
+        let shaper = scenario.reference.shaper.unwrap();
+        assert!(
+            (shaper.freq_hz / hz - 1.0).abs() < 0.005,
+            "{method}: designed for {} Hz, identified {hz} Hz",
+            shaper.freq_hz
+        );
+        assert!(
+            (shaper.damping / zeta - 1.0).abs() < 0.1,
+            "{method}: designed for ζ = {}, identified {zeta}",
+            shaper.damping
+        );
+    }
 }
