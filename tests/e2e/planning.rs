@@ -32,9 +32,10 @@ fn plan_json_reports_the_wafer_case_1_solution() {
         assert!(v.get(key).is_some(), "{key} missing from {v}");
     }
     assert_eq!(v["status"], "converged");
+    // The README's figures: 1.704 s in 10 iterations.
     let tf = v["tf_s"].as_f64().unwrap();
-    assert!((1.6..1.8).contains(&tf), "{v}");
-    assert!(v["iterations"].as_u64().unwrap() <= 20, "{v}");
+    assert!((tf / 1.704 - 1.0).abs() < 0.005, "{v}");
+    assert_eq!(v["iterations"].as_u64(), Some(10), "{v}");
     // At the knots to solver precision; between them within 1 % of a limit
     // or of the collision margin.
     assert!(v["violation_at_knots"].as_f64().unwrap() < 1e-5, "{v}");
@@ -67,7 +68,7 @@ fn a_planned_wafer_motion_is_tracked_recorded_and_scored() {
     let plan = &resolved["reference"]["planned"];
     assert_eq!(plan["status"], "converged", "{plan}");
     let tf = plan["tf_s"].as_f64().unwrap();
-    assert!((2.4..2.7).contains(&tf), "{plan}");
+    assert!((tf / 2.557 - 1.0).abs() < 0.005, "{plan}");
     let scoring: serde_json::Value = serde_json::from_str(&meta["scoring"]).unwrap();
     assert!(
         (scoring["motion_end_s"].as_f64().unwrap() - 0.2 - tf).abs() < 1e-12,

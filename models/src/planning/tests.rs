@@ -97,7 +97,7 @@ fn triple_integrator_reaches_the_jerk_limited_minimum_time() {
 /// Newton–Euler from the sampled q, q̇, q̈ — independently of the
 /// transcription. Returns the solution and, per quantity, the largest
 /// |value|/limit seen.
-fn plan_and_check(example: &examples::Example) -> (Solution, Vec<(&'static str, f64)>) {
+fn plan_and_check(example: &examples::Example) -> (Solution, Checked) {
     let problem = example
         .task
         .problem(&example.robot, example.tool_m, &example.from, &example.to)
@@ -174,55 +174,126 @@ fn plan_and_check(example: &examples::Example) -> (Solution, Vec<(&'static str, 
             }
         }
     }
-    eprintln!("clearance ≥ {clearance:.4} m; |value|/limit ≤ {worst:?}");
+    eprintln!("clearance ≥ {clearance:.5} m; |value|/limit ≤ {worst:?}");
     assert!(
         clearance >= 0.0,
         "collision on the dense samples: {clearance} m"
     );
-    (solution, worst)
+    (solution, Checked { worst, clearance })
+}
+
+/// What the dense samples of a plan showed.
+struct Checked {
+    /// Per quantity, the largest |value|/limit.
+    worst: Vec<(&'static str, f64)>,
+    /// The smallest true clearance (m).
+    clearance: f64,
+}
+
+impl Checked {
+    /// The largest |value|/limit of `quantity`.
+    fn ratio(&self, quantity: &str) -> f64 {
+        self.worst.iter().find(|(n, _)| *n == quantity).unwrap().1
+    }
+}
+
+/// The figures the README's planning table gives for a plan.
+struct Figures {
+    tf_s: f64,
+    iterations: Option<usize>,
+    /// Largest |value|/limit allowed between the knots, per quantity.
+    ratios: &'static [(&'static str, f64)],
+    clearance_m: f64,
+}
+
+/// Asserts `figures` of the plan of `example`: t_f within 0.5 %, the
+/// iterations exactly, each limit ratio and the clearance as stated.
+fn assert_figures(name: &str, example: &examples::Example, figures: &Figures) {
+    eprint!("{name}: ");
+    let (solution, checked) = plan_and_check(example);
+    assert!(
+        (solution.tf_s / figures.tf_s - 1.0).abs() < 0.005,
+        "{name}: t_f = {} s, the README says {} s",
+        solution.tf_s,
+        figures.tf_s
+    );
+    if let Some(iterations) = figures.iterations {
+        assert_eq!(solution.report.iterations, iterations, "{name}: iterations");
+    }
+    for &(quantity, bound) in figures.ratios {
+        let ratio = checked.ratio(quantity);
+        assert!(
+            ratio <= bound,
+            "{name}: {quantity} reaches {ratio} of its limit, the README says ≤ {bound}"
+        );
+    }
+    assert!(
+        checked.clearance >= figures.clearance_m,
+        "{name}: clearance {} m, the README says ≥ {} m",
+        checked.clearance,
+        figures.clearance_m
+    );
 }
 
 #[test]
-fn wafer_cases_plan_collision_free_within_the_bounds() {
+fn wafer_cases_plan_to_the_readmes_figures() {
     // The seed reports 10 s → ≈ 2.8 s (case 1) and ≈ 2.1 s (case 2) for its
-    // own geometry; ours (examples.rs) gives other numbers, which these
-    // ranges pin.
-    for (case, tf_range) in [(1, 1.6..1.8), (2, 2.4..2.7)] {
-        eprint!("wafer case {case}: ");
-        let (solution, worst) = plan_and_check(&examples::wafer_case(case));
+    // own geometry; ours (examples.rs) gives the README's figures.
+    let figures = [
+        Figures {
+            tf_s: 1.704,
+            iterations: Some(10),
+            ratios: &[("jerk", 1.007), ("tcp_acceleration", 1.003)],
+            clearance_m: 0.0099,
+        },
+        Figures {
+            tf_s: 2.557,
+            iterations: Some(9),
+            ratios: &[("jerk", 1.004), ("tcp_acceleration", 1.008)],
+            clearance_m: 0.0037,
+        },
+    ];
+    for (case, figures) in [1, 2].into_iter().zip(&figures) {
+        assert_figures(
+            &format!("wafer case {case}"),
+            &examples::wafer_case(case),
+            figures,
+        );
+    }
+}
+
+#[test]
+fn without_regularization_the_wafer_plans_are_shorter_and_ring_between_the_knots() {
+    // μ = 0: t_f 1.635 s and 2.293 s, the jerk up to 40 % over its limit
+    // between the knots (README).
+    let mut jerk = 0.0f64;
+    for (case, tf_s) in [(1, 1.635), (2, 2.293)] {
+        let mut example = examples::wafer_case(case);
+        example.task.regularization = 0.0;
+        eprint!("wafer case {case}, μ = 0: ");
+        let (solution, checked) = plan_and_check(&example);
         assert!(
-            tf_range.contains(&solution.tf_s),
-            "case {case}: t_f = {}",
+            (solution.tf_s / tf_s - 1.0).abs() < 0.005,
+            "case {case}: t_f = {} s",
             solution.tf_s
         );
-        assert!(
-            solution.report.iterations <= 20,
-            "{} iterations",
-            solution.report.iterations
-        );
-        // The limits hold at the knots (checked by the report); between
-        // them, within 1 %.
-        for (name, ratio) in worst {
-            assert!(
-                ratio <= 1.01,
-                "case {case}: {name} reaches {ratio} of its limit"
-            );
-        }
+        jerk = jerk.max(checked.ratio("jerk"));
     }
+    assert!(
+        (jerk / 1.40 - 1.0).abs() < 0.005,
+        "jerk at {jerk} of its limit"
+    );
 }
 
 #[test]
-fn ur16e_plans_around_the_obstacle_within_its_torque_limits() {
-    eprint!("UR16e: ");
-    let (solution, worst) = plan_and_check(&examples::ur16e_obstacle());
-    assert!(
-        (0.85..1.05).contains(&solution.tf_s),
-        "t_f = {}",
-        solution.tf_s
-    );
-    for (name, ratio) in worst {
-        assert!(ratio <= 1.01, "{name} reaches {ratio} of its limit");
-    }
+fn ur16e_plans_around_the_obstacle_to_the_readmes_figures() {
+    let figures = Figures {
+        tf_s: 0.933,
+        iterations: Some(15),
+        ratios: &[("velocity", 1.005), ("torque", 0.39)],
+        clearance_m: 0.003,
+    };
+    assert_figures("UR16e", &examples::ur16e_obstacle(), &figures);
 }
 
 #[test]
