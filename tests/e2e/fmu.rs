@@ -620,13 +620,35 @@ fn an_archive_with_paths_that_leave_its_folder_fails_the_run_before_anything_is_
         }
         out
     });
+    // Each backend's unpacking folder is made in TMPDIR: the native one
+    // unpacks into TMPDIR/settle-fmu-*/, so the entry would land in the
+    // work folder; fmpy's worker in TMPDIR/settle-fmpy-worker-*/tmp*/, so
+    // in TMPDIR itself.
+    let tmp = w.path().join("tmp");
+    std::fs::create_dir_all(&tmp).unwrap();
     for backend in ["native", "fmpy"] {
         w.write("bad.toml", &joint_on(&bad, backend));
-        fails_readably(&w, "bad.toml", &["../../escaped.txt", "outside"]);
+        let output = w
+            .command(&["run", "bad.toml", "--out", "run.mcap", "--json"])
+            .env("TMPDIR", &tmp)
+            .output()
+            .unwrap();
+        assert_exit(&output, 1);
+        let report = crate::json(&output);
+        let why = report["failure"]["reason"].as_str().unwrap();
+        assert!(
+            why.contains("\"../../escaped.txt\"") && why.contains("outside"),
+            "{backend}: {why}"
+        );
         std::fs::remove_file(w.path().join("run.mcap")).unwrap();
+        for landing in [w.path().join("escaped.txt"), tmp.join("escaped.txt")] {
+            assert!(
+                !landing.exists(),
+                "{backend}: {} was written",
+                landing.display()
+            );
+        }
     }
-    let escaped = std::env::temp_dir().join("escaped.txt");
-    assert!(!escaped.exists() || std::fs::read(&escaped).unwrap() != b"zip-slip");
 }
 
 #[test]

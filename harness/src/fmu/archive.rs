@@ -16,6 +16,21 @@ use super::description::{MAX_XML_BYTES, ModelDescription};
 pub const MAX_ENTRIES: usize = 10_000;
 /// Largest total size of an unpacked FMU (bytes).
 pub const MAX_UNPACKED_BYTES: u64 = 1 << 30;
+
+/// How large an archive may be.
+#[derive(Debug, Clone, Copy)]
+struct Limits {
+    /// Entries.
+    entries: usize,
+    /// Bytes unpacked, all entries together.
+    unpacked_bytes: u64,
+}
+
+/// The limits every FMU is read within.
+const LIMITS: Limits = Limits {
+    entries: MAX_ENTRIES,
+    unpacked_bytes: MAX_UNPACKED_BYTES,
+};
 /// The binaries folder of this platform (FMI 2.0 §2.3).
 pub const PLATFORM: &str = "linux64";
 
@@ -108,15 +123,19 @@ fn description_in(
 pub fn check(fmu: &Path) -> Result<(), FmuError> {
     let mut zip = open(fmu)?;
     description_in(fmu, &mut zip)?;
-    entries(fmu, &mut zip).map(|_| ())
+    entries(fmu, &mut zip, &LIMITS).map(|_| ())
 }
 
-/// The checked relative path of every entry.
-fn entries(fmu: &Path, zip: &mut zip::ZipArchive<fs::File>) -> Result<Vec<PathBuf>, FmuError> {
-    if zip.len() > MAX_ENTRIES {
+/// The checked relative path of every entry, the archive within `limits`.
+fn entries(
+    fmu: &Path,
+    zip: &mut zip::ZipArchive<fs::File>,
+    limits: &Limits,
+) -> Result<Vec<PathBuf>, FmuError> {
+    if zip.len() > limits.entries {
         return Err(archive_error(
             fmu,
-            &format!("{} entries, more than {MAX_ENTRIES}", zip.len()),
+            &format!("{} entries, more than {}", zip.len(), limits.entries),
         ));
     }
     let mut declared = 0u64;
@@ -127,10 +146,13 @@ fn entries(fmu: &Path, zip: &mut zip::ZipArchive<fs::File>) -> Result<Vec<PathBu
             Ok(target)
         })
         .collect::<Result<Vec<_>, _>>()?;
-    if declared > MAX_UNPACKED_BYTES {
+    if declared > limits.unpacked_bytes {
         return Err(archive_error(
             fmu,
-            &format!("unpacks to {declared} bytes, more than {MAX_UNPACKED_BYTES}"),
+            &format!(
+                "unpacks to {declared} bytes, more than {}",
+                limits.unpacked_bytes
+            ),
         ));
     }
     Ok(targets)
@@ -145,14 +167,19 @@ fn entries(fmu: &Path, zip: &mut zip::ZipArchive<fs::File>) -> Result<Vec<PathBu
 /// has more than [`MAX_ENTRIES`] entries or unpacks to more than
 /// [`MAX_UNPACKED_BYTES`], or anything [`read_description`] refuses.
 pub fn unpack(fmu: &Path) -> Result<Unpacked, FmuError> {
+    unpack_within(fmu, &LIMITS)
+}
+
+/// [`unpack`] within `limits`.
+fn unpack_within(fmu: &Path, limits: &Limits) -> Result<Unpacked, FmuError> {
     let mut zip = open(fmu)?;
     let description = description_in(fmu, &mut zip)?;
-    let targets = entries(fmu, &mut zip)?;
+    let targets = entries(fmu, &mut zip, limits)?;
     let dir = tempfile::Builder::new()
         .prefix("settle-fmu-")
         .tempdir()
         .map_err(|e| archive_error(fmu, &format!("cannot make a temporary folder: {e}")))?;
-    let mut budget = MAX_UNPACKED_BYTES;
+    let mut budget = limits.unpacked_bytes;
     for (i, target) in targets.into_iter().enumerate() {
         let mut entry = zip
             .by_index(i)
@@ -214,7 +241,7 @@ fn write_entry(entry: &mut impl Read, path: &Path, budget: u64) -> io::Result<u6
     let written = io::copy(&mut entry.take(budget + 1), &mut file)?;
     if written > budget {
         return Err(io::Error::other(format!(
-            "the FMU unpacks to more than {MAX_UNPACKED_BYTES} bytes"
+            "it unpacks to more than the {budget} bytes left of the FMU's limit"
         )));
     }
     Ok(written)
@@ -290,6 +317,73 @@ mod tests {
             assert!(err.contains(evil) && err.contains("outside"), "{err}");
         }
         assert!(!dir.path().parent().unwrap().join("evil.so").exists());
+    }
+
+    /// An FMU whose model description comes with `extra` entries.
+    fn fmu_with(dir: &Path, extra: &[(&str, &[u8])]) -> PathBuf {
+        let mut entries = vec![("modelDescription.xml", DESCRIPTION.as_bytes())];
+        entries.extend_from_slice(extra);
+        fmu(dir, &entries)
+    }
+
+    #[test]
+    fn refuses_more_entries_than_its_limit() {
+        let dir = tempfile::tempdir().unwrap();
+        let names: Vec<String> = (0..MAX_ENTRIES).map(|k| format!("resources/{k}")).collect();
+        let extra: Vec<(&str, &[u8])> = names.iter().map(|n| (n.as_str(), &b""[..])).collect();
+        let path = fmu_with(dir.path(), &extra);
+        let err = unpack(&path).unwrap_err().to_string();
+        assert!(err.contains("10001 entries, more than 10000"), "{err}");
+        assert!(check(&path).is_err());
+        // One fewer is an FMU like any other.
+        let path = fmu_with(dir.path(), &extra[1..]);
+        assert!(unpack(&path).is_ok());
+    }
+
+    #[test]
+    fn a_zip_bomb_stops_at_the_unpacked_limit() {
+        // 64 MiB of zeros deflate to some 64 kB: refused for what it would
+        // unpack to against a limit of 1 MiB, before anything is written.
+        let dir = tempfile::tempdir().unwrap();
+        let zeros = vec![0u8; 64 << 20];
+        let path = fmu_with(dir.path(), &[("resources/bomb", &zeros)]);
+        assert!(fs::metadata(&path).unwrap().len() < 1 << 20);
+        let limits = Limits {
+            entries: MAX_ENTRIES,
+            unpacked_bytes: 1 << 20,
+        };
+        let err = unpack_within(&path, &limits).unwrap_err().to_string();
+        assert!(
+            err.contains(&format!(
+                "unpacks to {} bytes, more than 1048576",
+                (64u64 << 20) + DESCRIPTION.len() as u64
+            )),
+            "{err}"
+        );
+        // An entry that inflates past what its header declares is cut at
+        // the budget all the same.
+        let sink = dir.path().join("cut");
+        let error = write_entry(&mut &zeros[..], &sink, 1000).unwrap_err();
+        assert!(
+            error.to_string().contains("more than the 1000 bytes left"),
+            "{error}"
+        );
+        assert_eq!(fs::metadata(&sink).unwrap().len(), 1001);
+    }
+
+    #[test]
+    fn refuses_a_model_description_larger_than_its_limit() {
+        let dir = tempfile::tempdir().unwrap();
+        let big = vec![b' '; MAX_XML_BYTES as usize + 1];
+        let path = fmu(dir.path(), &[("modelDescription.xml", &big)]);
+        let err = read_description(&path).unwrap_err().to_string();
+        assert!(
+            err.contains(&format!(
+                "modelDescription.xml has {} bytes, more than {MAX_XML_BYTES}",
+                MAX_XML_BYTES + 1
+            )),
+            "{err}"
+        );
     }
 
     #[test]
