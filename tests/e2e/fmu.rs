@@ -199,6 +199,38 @@ fn fmpy_simulates(
     serde_json::from_str(&out).unwrap_or_else(|e| panic!("{e}: {out}"))
 }
 
+/// The functions a co-simulation FMU exports, as the FMI 2.0 header that
+/// fmpy ships declares them (`FMI2_Export fmi2…TYPE fmi2…;`): the common
+/// ones and those for co-simulation, not those for model exchange.
+fn co_simulation_functions() -> Vec<String> {
+    let output = Command::new(python())
+        .args([
+            "-c",
+            "import fmpy, os; print(os.path.dirname(fmpy.__file__))",
+        ])
+        .output()
+        .unwrap();
+    let fmpy = PathBuf::from(text(&output).0.trim());
+    let header = std::fs::read_to_string(fmpy.join("c-code/fmi2Functions.h")).unwrap();
+    // The declarations follow the macros; model exchange's lie between its
+    // heading and co-simulation's.
+    let declarations = &header[header.rfind("Common Functions").unwrap()..];
+    let (common, rest) = declarations
+        .split_once("Functions for FMI2 for Model Exchange")
+        .unwrap();
+    let (_, co_simulation) = rest
+        .split_once("Functions for FMI2 for Co-Simulation")
+        .unwrap();
+    [common, co_simulation]
+        .iter()
+        .flat_map(|part| part.split("FMI2_Export").skip(1))
+        .filter_map(|d| {
+            let name = d.split_whitespace().nth(1)?.trim_end_matches(';');
+            name.starts_with("fmi2").then(|| name.to_string())
+        })
+        .collect()
+}
+
 #[test]
 fn an_exported_fmu_has_all_34_fmi2_functions_and_refuses_a_null_instance() {
     let w = Workdir::new();
@@ -207,11 +239,18 @@ fn an_exported_fmu_has_all_34_fmi2_functions_and_refuses_a_null_instance() {
     let binary = unpacked.binary(&fmu).unwrap();
     // SAFETY: settle's own FMU binary; loading runs no code of its own.
     let library = unsafe { libloading::Library::new(&binary) }.unwrap();
-    for name in harness::fmu::fmi2::FUNCTIONS {
+    let names = co_simulation_functions();
+    assert_eq!(names.len(), 34, "{names:?}");
+    for name in &names {
         // SAFETY: only the symbol's presence is checked.
         let symbol = unsafe { library.get::<*const ()>(name.as_bytes()) };
         assert!(symbol.is_ok(), "{name} is missing");
     }
+    let mut ours: Vec<&str> = harness::fmu::fmi2::FUNCTIONS.to_vec();
+    ours.sort_unstable();
+    let mut theirs: Vec<&str> = names.iter().map(String::as_str).collect();
+    theirs.sort_unstable();
+    assert_eq!(ours, theirs, "settle's list of the FMI 2.0 functions");
     // A call on no instance is an error, not a crash.
     type CancelStep = unsafe extern "C" fn(*mut std::ffi::c_void) -> std::ffi::c_int;
     // SAFETY: fmi2CancelStep's signature; a null instance is refused.
@@ -252,13 +291,39 @@ fn fmpy_validates_and_simulates_the_exported_rapier_arm() {
             .to_string(),
         "arm.fmu",
     );
-    // Gravity off, no torque: the arm stays where it starts.
-    let result = fmpy_simulates(&fmu, 400, 2.5e-4, &["tau[0]=0"], "q[1],q[2]");
-    let q1 = result["q[1]"].as_array().unwrap();
-    assert_eq!(q1.len(), 401);
-    for q in q1 {
-        assert!((q.as_f64().unwrap() + 1.2).abs() < 1e-9, "{q}");
+    // Gravity off, 20 N·m on the base joint for 0.1 s: fmpy's run of the
+    // FMU is, step for step and bit for bit, settle's own rapier plant
+    // stepped under that torque (the FMU takes one plant step per
+    // fmi2DoStep; fmpy steps from k·h to (k + 1)·h, so by their rounded
+    // difference).
+    let (steps, h, torque) = (400, 2.5e-4, 20.0);
+    let result = fmpy_simulates(&fmu, steps, h, &[&format!("tau[0]={torque}")], "q[0],q[1]");
+    let path = root().join("scenarios/plants/ur16e_zero_g.toml");
+    let spec =
+        harness::scenario::parse_plant(&path, &std::fs::read_to_string(&path).unwrap()).unwrap();
+    let mut plant = harness::build::model_plant(&spec, None).unwrap();
+    let layout = plant.outputs().clone();
+    let mut y = layout.zeros();
+    let u = [torque, 0.0, 0.0, 0.0, 0.0, 0.0];
+    let column = |name: &str| -> Vec<f64> {
+        let values = result[name].as_array().unwrap();
+        values.iter().map(|v| v.as_f64().unwrap()).collect()
+    };
+    let (q0, q1) = (column("q[0]"), column("q[1]"));
+    assert_eq!(q0.len(), steps as usize + 1);
+    for k in 0..=steps as usize {
+        plant.output(&mut y);
+        let q = models::port::Signals::new(&layout, &y).get("q").to_vec();
+        assert_eq!(
+            (q[0].to_bits(), q[1].to_bits()),
+            (q0[k].to_bits(), q1[k].to_bits()),
+            "step {k}: {q:?}"
+        );
+        let k = k as f64;
+        plant.step(&u, (k + 1.0) * h - k * h).unwrap();
     }
+    // Not trivially equal: the base turned.
+    assert!(q0[steps as usize].abs() > 1e-3, "{}", q0[steps as usize]);
 }
 
 /// `SpringDamper.fmu`, built by pythonfmu from `tests/fmu/spring_damper.py`.
