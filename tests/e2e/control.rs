@@ -244,7 +244,9 @@ fn a_network_that_does_not_fit_the_arm_is_refused_where_it_is_named() {
         "both.toml",
         &source.replace("neurons = 16", "file = \"planar.json\"\nneurons = 16"),
     );
-    let (_, err) = text(&w.scenario(&["run", &both.display().to_string()]));
+    let output = w.scenario(&["run", &both.display().to_string()]);
+    assert_exit(&output, 2);
+    let (_, err) = text(&output);
     assert!(err.contains("controller.network.neurons"), "{err}");
     // Units are placed along the reference only once it is valid.
     let short = w.write("short.toml", &source.replace("to = [0.8, -0.7,", "to = ["));
@@ -276,7 +278,9 @@ fn a_model_error_that_makes_no_robot_is_refused_where_it_is_written() {
         "adaptive.toml",
         &source.replace("[model_error]", "[controller.adaptation]\nkappa1 = 1.0\nkappa2 = 1.0\nf1 = 1.0\nf2 = 1.0\ngamma1 = 0.1\ngamma2 = 0.1\n\n[model_error]"),
     );
-    let (_, err) = text(&w.scenario(&["run", &adaptive.display().to_string()]));
+    let output = w.scenario(&["run", &adaptive.display().to_string()]);
+    assert_exit(&output, 2);
+    let (_, err) = text(&output);
     assert!(
         err.contains("controller.adaptation") && err.contains("neuroadaptive_backstepping only"),
         "{err}"

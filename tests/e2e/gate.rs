@@ -6,8 +6,8 @@ use std::process::Command;
 use crate::{BASE, Workdir, assert_exit, text};
 
 /// `BASE` named `name`, with its proportional gain set to `kp` (BASE has
-/// 300: settling 0.327 s after the reference ends; 250 settles 0.373 s
-/// after, 400 settles 0.271 s after).
+/// 300; a lower gain settles later after the reference ends, a higher one
+/// sooner: [`settling_after_end`]).
 fn scenario(name: &str, kp: f64) -> String {
     BASE.replace("name = \"e2e\"", &format!("name = \"{name}\""))
         .replace("kp = 300.0", &format!("kp = {kp:.1}"))
@@ -20,6 +20,19 @@ fn workdir(scenarios: &[(&str, f64)]) -> Workdir {
         w.write(&format!("scenarios/{name}.toml"), &scenario(name, *kp));
     }
     w
+}
+
+/// `settling_time_after_end_s` of a run of [`scenario`] with gain `kp`, as
+/// `scenario run --json` reports it, formatted as the gate's tables show it.
+fn settling_after_end(kp: f64) -> String {
+    let w = Workdir::new();
+    w.write("s.toml", &scenario("s", kp));
+    let output = w.scenario(&["run", "s.toml", "--out", "s.mcap", "--json"]);
+    assert_exit(&output, 0);
+    let value = crate::json(&output)["metrics"]["settling_time_after_end_s"]
+        .as_f64()
+        .unwrap();
+    harness::table::number(value)
 }
 
 /// The row of `score` in a printed table.
@@ -48,10 +61,9 @@ fn a_lower_gain_fails_the_gate_with_a_table_naming_the_score_until_blessed() {
     assert_exit(&gate, 1);
     let (out, _) = text(&gate);
     let settling = row(&out, "settling_time_after_end_s");
+    let (before, after) = (settling_after_end(300.0), settling_after_end(250.0));
     assert!(
-        settling.contains("0.3270")
-            && settling.contains("0.3730")
-            && settling.ends_with("REGRESSED"),
+        settling.contains(&before) && settling.contains(&after) && settling.ends_with("REGRESSED"),
         "{out}"
     );
     assert!(out.contains("g: REGRESSED"), "{out}");
@@ -65,7 +77,7 @@ fn a_lower_gain_fails_the_gate_with_a_table_naming_the_score_until_blessed() {
     assert_exit(&bless, 0);
     let (out, _) = text(&bless);
     assert!(
-        out.contains("settling_time_after_end_s: 0.3270 → 0.3730"),
+        out.contains(&format!("settling_time_after_end_s: {before} → {after}")),
         "{out}"
     );
     assert_exit(&w.scenario(&["gate"]), 0);
@@ -191,8 +203,11 @@ fn the_junit_xml_has_one_testcase_per_gated_scenario_for_a_standard_reader() {
         "{markdown}"
     );
     assert!(markdown.contains("### slow: REGRESSED"), "{markdown}");
+    let (before, after) = (settling_after_end(300.0), settling_after_end(250.0));
     assert!(
-        markdown.contains("| settling_time_after_end_s | 0.3270 | 0.3730 |"),
+        markdown.contains(&format!(
+            "| settling_time_after_end_s | {before} | {after} |"
+        )),
         "{markdown}"
     );
     assert!(

@@ -399,7 +399,7 @@ mod tests {
     }
 
     #[test]
-    fn si_meets_its_limit_on_every_sample_and_is_shorter_than_zvd_where_the_limit_allows() {
+    fn si_meets_its_limit_across_the_band_and_is_shorter_than_zvd_where_the_limit_allows() {
         let spec = SiSpec {
             band_rad_s: (0.9 * MODE.omega_rad_s, 1.1 * MODE.omega_rad_s),
             damping: 0.04,
@@ -408,8 +408,9 @@ mod tests {
             samples: 50,
         };
         let si = si(&spec).unwrap();
-        let omegas: Vec<f64> = (0..50)
-            .map(|j| spec.band_rad_s.0 + 0.2 * MODE.omega_rad_s * j as f64 / 49.0)
+        // Ten times finer than the 50 frequencies it was designed on.
+        let omegas: Vec<f64> = (0..500)
+            .map(|j| spec.band_rad_s.0 + 0.2 * MODE.omega_rad_s * j as f64 / 499.0)
             .collect();
         for (w, v) in omegas.iter().zip(si.sensitivity(&omegas, 0.04)) {
             assert!(v <= 0.05 + 1e-6, "V({w}) = {v}");
