@@ -5,6 +5,7 @@
 //! period k·h and n plant substeps, each tick t_j = j·h does, in this order:
 //!
 //! ```text
+//! if the plant did not start: Failed { 0, reason }, before any sample
 //! for j = 0, 1, …, J (J·h = duration):
 //!     y  ← plant.output()                      // the plant's state at t_j
 //!     if observer.wants_poses(t_j): poses ← plant.poses()
@@ -317,6 +318,9 @@ pub fn simulate_until(run: &mut Run, observer: &mut dyn Observer, stop: &Stop) -
     };
     if let Err(e) = observer.event(0, Level::Info, "start") {
         return fail(observer, 0, format!("recording: {e}"));
+    }
+    if let Err(e) = run.plant.started() {
+        return fail(observer, 0, format!("plant: {e}"));
     }
     for j in 0..=ticks {
         let t_ns = j * clock.step_ns;

@@ -45,6 +45,12 @@ pub trait Plant: Send {
     }
     /// Writes the current world pose of each of [`Plant::bodies`], in order.
     fn poses(&self, _out: &mut [Pose]) {}
+    /// Whether the plant is running: a plant that could not start (an FMU
+    /// that would not instantiate) says why, and the run fails before its
+    /// first sample. Every plant built in-process is running.
+    fn started(&self) -> Result<(), PlantError> {
+        Ok(())
+    }
     /// The substeps a communication step of `step_s` needs for the plant's
     /// integration to be stable and accurate (one for a plant that chooses
     /// its own integration steps).

@@ -537,6 +537,21 @@ fn fails_readably(w: &Workdir, scenario: &str, reason: &[&str]) -> serde_json::V
     report
 }
 
+/// Asserts that the run of `report` (a `scenario run --json` object,
+/// recorded to `file`) failed before its first sample: at t = 0, no
+/// sample recorded, and every score undefined (`null`, never a 0 that
+/// looks perfect).
+fn assert_failed_before_any_sample(report: &serde_json::Value, file: &Path) {
+    assert_eq!(report["failure"]["t_s"], 0.0, "{report:#}");
+    let metrics = report["metrics"].as_object().unwrap();
+    assert!(
+        !metrics.is_empty() && metrics.values().all(|v| v.is_null()),
+        "{report:#}"
+    );
+    let check = python_check(file, false);
+    assert!(check["topics"].get("/plant/state").is_none(), "{check:#}");
+}
+
 #[test]
 fn an_fmu_error_status_fails_the_run_at_its_time_on_both_backends() {
     // RK4 on a joint this stiff (ω·h ≈ 400) blows up within a few steps:
@@ -705,6 +720,7 @@ fn an_archive_with_paths_that_leave_its_folder_fails_the_run_before_anything_is_
             why.contains("\"../../escaped.txt\"") && why.contains("outside"),
             "{backend}: {why}"
         );
+        assert_failed_before_any_sample(&report, &w.path().join("run.mcap"));
         std::fs::remove_file(w.path().join("run.mcap")).unwrap();
         for landing in [w.path().join("escaped.txt"), tmp.join("escaped.txt")] {
             assert!(
@@ -727,7 +743,8 @@ fn an_fmu_without_a_binary_for_this_platform_fails_the_run_and_names_what_it_has
         vec![(name, bytes)]
     });
     w.write("bad.toml", &joint_on(&bad, "native"));
-    fails_readably(&w, "bad.toml", &["binaries/linux64/settle_fmu.so", "win64"]);
+    let report = fails_readably(&w, "bad.toml", &["binaries/linux64/settle_fmu.so", "win64"]);
+    assert_failed_before_any_sample(&report, &w.path().join("run.mcap"));
 }
 
 #[test]

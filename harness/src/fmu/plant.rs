@@ -115,11 +115,15 @@ impl Plant for FmuPlant {
         &self.outputs
     }
 
+    fn started(&self) -> Result<(), PlantError> {
+        match &self.backend {
+            Ok(_) => Ok(()),
+            Err(e) => Err(not_started(e)),
+        }
+    }
+
     fn step(&mut self, input: &[f64], dt_s: f64) -> Result<(), PlantError> {
-        let backend = self
-            .backend
-            .as_mut()
-            .map_err(|e| PlantError::Other(format!("the FMU could not be started: {e}")))?;
+        let backend = self.backend.as_mut().map_err(|e| not_started(e))?;
         backend
             .step(self.t_s, dt_s, input, &mut self.values)
             .map_err(PlantError::Other)?;
@@ -130,6 +134,11 @@ impl Plant for FmuPlant {
     fn output(&self, out: &mut [f64]) {
         out.copy_from_slice(&self.values);
     }
+}
+
+/// The error of a plant whose FMU did not start for `reason`.
+fn not_started(reason: &str) -> PlantError {
+    PlantError::Other(format!("the FMU could not be started: {reason}"))
 }
 
 /// The ports of `maps`, one element per variable.
