@@ -5,6 +5,9 @@ use crate::{BASE, Workdir, assert_exit, python_check, text};
 
 #[test]
 fn a_diverging_run_fails_with_its_time_and_reason_and_stays_readable() {
+    if crate::skip(crate::Needs::Python) {
+        return;
+    }
     let w = Workdir::new();
     // A stiff PD loop sampled at 20 ms with a computation delay is unstable.
     let unstable = BASE
@@ -43,12 +46,14 @@ fn a_diverging_run_fails_with_its_time_and_reason_and_stays_readable() {
 
 #[test]
 fn a_recording_made_wrong_is_refused_by_every_reader_with_exit_2_and_a_message() {
+    if crate::skip(crate::Needs::Python) {
+        return;
+    }
     let w = Workdir::new();
     w.write("good.toml", BASE);
     assert_exit(&w.scenario(&["run", "good.toml", "--out", "good.mcap"]), 0);
     let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
-    let python =
-        harness::pyenv::python(&root.join(".venv")).expect("the project's Python environment");
+    let python = crate::project_python();
     // Each way of being wrong, the commands that read what it breaks, and
     // what their message says.
     let scoring = ["metrics", "report", "compare"];
@@ -107,6 +112,9 @@ fn a_recording_made_wrong_is_refused_by_every_reader_with_exit_2_and_a_message()
 
 #[test]
 fn a_line_through_the_arms_unreachable_core_between_the_checked_points_fails_the_run_there() {
+    if crate::skip(crate::Needs::Python) {
+        return;
+    }
     // The planar arm (links 0.5 m and 0.4 m) cannot reach within 0.1 m of
     // its base. This line passes 0.09999 m from the base: it is out of
     // reach over a 2.8 mm chord around x = 0, which falls between two of

@@ -25,7 +25,7 @@ fn bundled(name: &str) -> String {
 
 /// The project's Python (the pinned venv, with fmpy and pythonfmu).
 fn python() -> PathBuf {
-    harness::pyenv::python(&root().join(".venv")).expect("the project's Python environment")
+    crate::project_python()
 }
 
 /// The `/plant/state` messages of a run, each port's values by name.
@@ -82,6 +82,9 @@ fn assert_fmus_follow(w: &Workdir, plant: &str, fmpy: &str, native: &str) -> Pat
 
 #[test]
 fn the_flexible_joint_its_fmu_through_fmpy_and_natively_give_the_same_trajectory() {
+    if crate::skip(crate::Needs::Python) {
+        return;
+    }
     let w = Workdir::new();
     let plant = assert_fmus_follow(
         &w,
@@ -96,6 +99,9 @@ fn the_flexible_joint_its_fmu_through_fmpy_and_natively_give_the_same_trajectory
 
 #[test]
 fn a_binary_copied_out_of_the_checkout_runs_an_fmu_through_fmpy() {
+    if crate::skip(crate::Needs::Python) {
+        return;
+    }
     // The binary and the FMU library beside it, as a container image or
     // `cargo install` has them; the environment where SETTLE_VENV says.
     let w = Workdir::new();
@@ -158,7 +164,32 @@ fn a_binary_copied_out_of_the_checkout_runs_an_fmu_through_fmpy() {
 }
 
 #[test]
+fn an_fmu_unpacked_into_a_folder_whose_name_holds_a_percent_sign_reads_its_resources() {
+    // The native backend unpacks into TMPDIR and gives the FMU its
+    // resources as a file: URI; settle's FMU reads its plant from there.
+    let w = Workdir::new();
+    let tmp = w.path().join("per%cent dir");
+    std::fs::create_dir_all(&tmp).unwrap();
+    let output = w
+        .command(&[
+            "run",
+            &bundled("fmu_flexible_joint_native"),
+            "--out",
+            "run.mcap",
+        ])
+        .env("TMPDIR", &tmp)
+        .output()
+        .unwrap();
+    assert_exit(&output, 0);
+    let last = states(&w.path().join("run.mcap")).pop().unwrap();
+    assert!(last["q"][0] > 0.9, "{last:?}");
+}
+
+#[test]
 fn the_rapier_arm_its_fmu_through_fmpy_and_natively_give_the_same_trajectory() {
+    if crate::skip(crate::Needs::Python) {
+        return;
+    }
     let w = Workdir::new();
     let plant = assert_fmus_follow(
         &w,
@@ -233,6 +264,9 @@ fn co_simulation_functions() -> Vec<String> {
 
 #[test]
 fn an_exported_fmu_has_all_34_fmi2_functions_and_refuses_a_null_instance() {
+    if crate::skip(crate::Needs::Python) {
+        return;
+    }
     let w = Workdir::new();
     let fmu = export(&w, &bundled("pd_step_flexible_joint"), "joint.fmu");
     let unpacked = harness::fmu::archive::unpack(&fmu).unwrap();
@@ -263,6 +297,9 @@ fn an_exported_fmu_has_all_34_fmi2_functions_and_refuses_a_null_instance() {
 
 #[test]
 fn fmpy_validates_and_simulates_the_exported_flexible_joint_as_the_physics_says() {
+    if crate::skip(crate::Needs::Python) {
+        return;
+    }
     let w = Workdir::new();
     let fmu = export(&w, &bundled("pd_step_flexible_joint"), "joint.fmu");
     // τ = 1 N·m on the free joint (J = 0.5, I = 2 kg·m², K = 2000 N·m/rad):
@@ -282,6 +319,9 @@ fn fmpy_validates_and_simulates_the_exported_flexible_joint_as_the_physics_says(
 
 #[test]
 fn fmpy_validates_and_simulates_the_exported_rapier_arm() {
+    if crate::skip(crate::Needs::Python) {
+        return;
+    }
     let w = Workdir::new();
     let fmu = export(
         &w,
@@ -378,6 +418,9 @@ signal = "/plant/state.q[0]"
 
 #[test]
 fn a_pythonfmu_fmu_runs_through_fmpy_and_settles_where_the_physics_says() {
+    if crate::skip(crate::Needs::Python) {
+        return;
+    }
     let w = Workdir::new();
     let fmu = spring_damper(&w);
     w.write("spring.toml", &spring_scenario(&fmu, "fmpy", 3.0, ""));
@@ -390,6 +433,9 @@ fn a_pythonfmu_fmu_runs_through_fmpy_and_settles_where_the_physics_says() {
 
 #[test]
 fn the_fmpy_worker_keeps_to_its_protocol_when_misused_and_when_the_fmu_fails() {
+    if crate::skip(crate::Needs::Python) {
+        return;
+    }
     // The harness side of the protocol played by a Python driver, so that
     // each frame the harness never sends is tried too.
     let w = Workdir::new();
@@ -425,6 +471,9 @@ fn spring_damper_c(w: &Workdir) -> PathBuf {
 
 #[test]
 fn a_c_fmu_gives_the_same_run_on_both_backends_and_settles_where_the_physics_says() {
+    if crate::skip(crate::Needs::Python) {
+        return;
+    }
     let w = Workdir::new();
     let fmu = spring_damper_c(&w);
     for backend in ["native", "fmpy"] {
@@ -447,6 +496,9 @@ fn a_c_fmu_gives_the_same_run_on_both_backends_and_settles_where_the_physics_say
 
 #[test]
 fn a_run_instantiates_its_fmu_once_on_either_backend() {
+    if crate::skip(crate::Needs::Python) {
+        return;
+    }
     let w = Workdir::new();
     let fmu = spring_damper_c(&w);
     for backend in ["native", "fmpy"] {
@@ -470,6 +522,9 @@ fn a_run_instantiates_its_fmu_once_on_either_backend() {
 
 #[test]
 fn the_native_backend_shows_an_fmus_formatted_log_when_it_refuses_to_start() {
+    if crate::skip(crate::Needs::Python) {
+        return;
+    }
     let w = Workdir::new();
     let fmu = spring_damper_c(&w);
     let scenario =
@@ -488,6 +543,9 @@ fn the_native_backend_shows_an_fmus_formatted_log_when_it_refuses_to_start() {
 
 #[test]
 fn the_native_backend_refuses_a_pythonfmu_fmu_and_says_to_use_fmpy() {
+    if crate::skip(crate::Needs::Python) {
+        return;
+    }
     let w = Workdir::new();
     let fmu = spring_damper(&w);
     w.write("spring.toml", &spring_scenario(&fmu, "native", 1.0, ""));
@@ -502,6 +560,9 @@ fn the_native_backend_refuses_a_pythonfmu_fmu_and_says_to_use_fmpy() {
 
 #[test]
 fn a_mapping_that_names_an_absent_variable_is_refused_with_close_matches() {
+    if crate::skip(crate::Needs::Python) {
+        return;
+    }
     let w = Workdir::new();
     let fmu = spring_damper(&w);
     let scenario =
@@ -554,6 +615,9 @@ fn assert_failed_before_any_sample(report: &serde_json::Value, file: &Path) {
 
 #[test]
 fn an_fmu_error_status_fails_the_run_at_its_time_on_both_backends() {
+    if crate::skip(crate::Needs::Python) {
+        return;
+    }
     // RK4 on a joint this stiff (ω·h ≈ 400) blows up within a few steps:
     // settle's own FMU then returns fmi2Error from fmi2DoStep.
     let w = Workdir::new();
@@ -586,6 +650,9 @@ fn an_fmu_error_status_fails_the_run_at_its_time_on_both_backends() {
 
 #[test]
 fn a_fatal_python_exception_in_the_fmu_fails_the_run() {
+    if crate::skip(crate::Needs::Python) {
+        return;
+    }
     let w = Workdir::new();
     let fmu = spring_damper(&w);
     let scenario = spring_scenario(&fmu, "fmpy", 1.0, "").replace(
@@ -600,6 +667,9 @@ fn a_fatal_python_exception_in_the_fmu_fails_the_run() {
 
 #[test]
 fn a_worker_killed_mid_run_fails_that_run_and_the_next_scenario_still_runs() {
+    if crate::skip(crate::Needs::Python) {
+        return;
+    }
     let w = Workdir::new();
     let fmu = spring_damper(&w);
     let crash = spring_scenario(&fmu, "fmpy", 1.0, "")
@@ -632,6 +702,9 @@ fn a_worker_killed_mid_run_fails_that_run_and_the_next_scenario_still_runs() {
 
 #[test]
 fn a_step_that_hangs_past_the_timeout_fails_the_run() {
+    if crate::skip(crate::Needs::Python) {
+        return;
+    }
     let w = Workdir::new();
     let fmu = spring_damper(&w);
     let scenario = spring_scenario(&fmu, "fmpy", 1.0, "step_timeout_s = 1.0").replace(
@@ -692,6 +765,9 @@ fn joint_on(fmu: &Path, backend: &str) -> String {
 
 #[test]
 fn an_archive_with_paths_that_leave_its_folder_fails_the_run_before_anything_is_written() {
+    if crate::skip(crate::Needs::Python) {
+        return;
+    }
     let w = Workdir::new();
     let bad = doctored(&w, |name, bytes| {
         let mut out = vec![(name.to_string(), bytes)];
@@ -734,6 +810,9 @@ fn an_archive_with_paths_that_leave_its_folder_fails_the_run_before_anything_is_
 
 #[test]
 fn an_fmu_without_a_binary_for_this_platform_fails_the_run_and_names_what_it_has() {
+    if crate::skip(crate::Needs::Python) {
+        return;
+    }
     let w = Workdir::new();
     let bad = doctored(&w, |name, bytes| {
         let name = name.replace(

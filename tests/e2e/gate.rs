@@ -172,6 +172,9 @@ fn a_baseline_is_small_and_holds_scores_units_trace_hash_and_tolerances() {
 
 #[test]
 fn the_junit_xml_has_one_testcase_per_gated_scenario_for_a_standard_reader() {
+    if crate::skip(crate::Needs::Python) {
+        return;
+    }
     let w = workdir(&[("fast", 300.0), ("slow", 300.0)]);
     let ungated = BASE.split("[gate]").next().unwrap();
     w.write(
@@ -231,9 +234,7 @@ print(json.dumps({"suites": len(suites), "tests": root.get("tests"),
                   "failures": root.get("failures"), "errors": root.get("errors"),
                   "cases": cases}))
 "#;
-    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
-    let python =
-        harness::pyenv::python(&root.join(".venv")).expect("the project's Python environment");
+    let python = crate::project_python();
     let output = Command::new(python)
         .args(["-c", READ])
         .arg(file)

@@ -152,9 +152,7 @@ pub fn python_check(file: &Path, truncated: bool) -> serde_json::Value {
 /// The independent checker's report on `file` and its exit status.
 pub fn python_report(file: &Path, truncated: bool) -> (serde_json::Value, Option<i32>) {
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
-    let python =
-        harness::pyenv::python(&root.join(".venv")).expect("the project's Python environment");
-    let mut command = Command::new(python);
+    let mut command = Command::new(project_python());
     command
         .arg(root.join("tests/python/check_mcap.py"))
         .arg(file);
@@ -173,6 +171,10 @@ pub fn python_report(file: &Path, truncated: bool) -> (serde_json::Value, Option
 /// status. Its packages are installed from the lockfile first, unless they
 /// are already.
 pub fn node_check(files: &[PathBuf]) -> (Vec<serde_json::Value>, Option<i32>) {
+    assert!(
+        !offline(),
+        "this test needs Node.js: begin it with `if skip(Needs::Node) {{ return; }}`"
+    );
     let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/node");
     install_node_packages(&dir);
     let output = Command::new("node")
@@ -212,6 +214,63 @@ fn install_node_packages(dir: &Path) {
         "npm ci in {}:\n{out}\n{err}",
         dir.display()
     );
+}
+
+/// What a test may need besides cargo and the repository, which a machine
+/// without network may lack: the Python environment (built from PyPI, with
+/// fmpy, pythonfmu and the independent readers; gcc comes with it for the C
+/// test FMU) or Node.js with the npm packages of `tests/node`.
+#[derive(Debug, Clone, Copy)]
+pub enum Needs {
+    /// The project's Python environment.
+    Python,
+    /// Node.js and the packages of `tests/node`.
+    Node,
+}
+
+/// How many tests [`skip`] has skipped.
+static SKIPPED: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
+
+/// Whether `SETTLE_OFFLINE=1` asks to skip the tests that need [`Needs`].
+fn offline() -> bool {
+    std::env::var("SETTLE_OFFLINE").is_ok_and(|v| v == "1")
+}
+
+/// Whether to skip the calling test, which needs `needs`: only when
+/// `SETTLE_OFFLINE=1`, and then it says so, and the tests end with one line
+/// counting the skipped. Otherwise never: a tool that is missing fails the
+/// test with what to install.
+pub fn skip(needs: Needs) -> bool {
+    if !offline() {
+        return false;
+    }
+    if SKIPPED.fetch_add(1, std::sync::atomic::Ordering::Relaxed) == 0 {
+        // SAFETY: registers a function that only writes to standard error.
+        unsafe { libc::atexit(report_skipped) };
+    }
+    eprintln!("skipped (SETTLE_OFFLINE=1): this test needs {needs:?}");
+    true
+}
+
+/// The line the tests end with when [`skip`] skipped some.
+extern "C" fn report_skipped() {
+    use std::io::Write;
+    let n = SKIPPED.load(std::sync::atomic::Ordering::Relaxed);
+    let _ = writeln!(
+        std::io::stderr(),
+        "SETTLE_OFFLINE=1: {n} tests that need the Python environment or Node.js were skipped"
+    );
+}
+
+/// The project's Python environment (built on first use); refused under
+/// `SETTLE_OFFLINE=1`, where the test should have been skipped.
+pub fn project_python() -> PathBuf {
+    assert!(
+        !offline(),
+        "this test needs the Python environment: begin it with `if skip(Needs::Python) {{ return; }}`"
+    );
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    harness::pyenv::python(&root.join(".venv")).expect("the project's Python environment")
 }
 
 /// The one JSON object a command printed on stdout.

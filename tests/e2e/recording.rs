@@ -7,6 +7,9 @@ use crate::{BASE, Workdir, assert_exit, json, payloads, python_check, python_rep
 
 #[test]
 fn every_message_decodes_and_validates_against_its_schema_in_python() {
+    if crate::skip(crate::Needs::Python) {
+        return;
+    }
     let w = Workdir::new();
     let file = w.write("s.toml", BASE);
     assert_exit(&w.scenario(&["run", "s.toml", "--out", "run.mcap"]), 0);
@@ -125,6 +128,9 @@ fn long_run(w: &Workdir, out: &str, extra: &[&str]) -> std::process::Child {
 
 #[test]
 fn a_run_killed_midway_leaves_a_readable_file() {
+    if crate::skip(crate::Needs::Python) {
+        return;
+    }
     let w = Workdir::new();
     let file = w.path().join("killed.mcap");
     // Kill without warning once several chunks have been flushed.
@@ -193,6 +199,9 @@ fn a_run_killed_midway_leaves_a_readable_file() {
 
 #[test]
 fn sigint_ends_the_run_at_its_next_tick_and_finishes_the_file() {
+    if crate::skip(crate::Needs::Python) {
+        return;
+    }
     let w = Workdir::new();
     let file = w.path().join("stopped.mcap");
     let child = long_run(&w, "stopped.mcap", &["--json"]);
@@ -227,6 +236,9 @@ fn sigint_ends_the_run_at_its_next_tick_and_finishes_the_file() {
 
 #[test]
 fn bundled_recordings_open_in_the_typescript_reader_with_protobufjs() {
+    if crate::skip(crate::Needs::Node) {
+        return;
+    }
     let w = Workdir::new();
     let scenarios = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios");
     // A joint, an arm in 3D, a rapier arm with a payload, a plan, and a
@@ -288,6 +300,9 @@ duration_s = 0.3
 
 #[test]
 fn an_arm_is_recorded_in_3d_with_foxglove_schemas() {
+    if crate::skip(crate::Needs::Python) {
+        return;
+    }
     let w = Workdir::new();
     w.write("arm.toml", ARM);
     assert_exit(&w.scenario(&["run", "arm.toml", "--out", "arm.mcap"]), 0);
@@ -331,6 +346,9 @@ fn an_arm_is_recorded_in_3d_with_foxglove_schemas() {
 
 #[test]
 fn the_independent_checker_rejects_a_protobuf_message_its_schema_does_not_describe() {
+    if crate::skip(crate::Needs::Python) {
+        return;
+    }
     // A /tf channel with Foxglove's FrameTransforms schema, carrying a good
     // message, bytes that are no protobuf, and a message with a field the
     // schema lacks (tag 15, varint): the checker must parse the first and

@@ -24,9 +24,7 @@ print(json.dumps(out))
 "#;
 
 fn svg_check(dir: &Path) -> serde_json::Value {
-    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
-    let python =
-        harness::pyenv::python(&root.join(".venv")).expect("the project's Python environment");
+    let python = crate::project_python();
     let mut files: Vec<_> = std::fs::read_dir(dir)
         .unwrap()
         .map(|e| e.unwrap().path())
@@ -56,6 +54,9 @@ fn assert_index_embeds(dir: &Path, svgs: &[&str]) {
 
 #[test]
 fn a_run_report_plots_response_error_effort_and_spectrum_with_every_sample() {
+    if crate::skip(crate::Needs::Python) {
+        return;
+    }
     let w = Workdir::new();
     w.write("s.toml", BASE);
     assert_exit(&w.scenario(&["run", "s.toml", "--out", "run.mcap"]), 0);
@@ -139,6 +140,9 @@ seed = 11
 
 #[test]
 fn a_sweep_report_plots_one_point_per_case_for_every_score() {
+    if crate::skip(crate::Needs::Python) {
+        return;
+    }
     let w = Workdir::new();
     w.write("s.toml", BASE);
     w.write("sweep.toml", SWEEP);

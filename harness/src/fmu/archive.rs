@@ -34,6 +34,15 @@ const LIMITS: Limits = Limits {
 /// The binaries folder of this platform (FMI 2.0 §2.3).
 pub const PLATFORM: &str = "linux64";
 
+/// The bytes a `file:` URI's path percent-encodes: all but the unreserved
+/// characters of RFC 3986 and the path separator.
+const URI_PATH: &percent_encoding::AsciiSet = &percent_encoding::NON_ALPHANUMERIC
+    .remove(b'/')
+    .remove(b'-')
+    .remove(b'.')
+    .remove(b'_')
+    .remove(b'~');
+
 /// An FMU unpacked into a temporary folder, removed on drop.
 #[derive(Debug)]
 pub struct Unpacked {
@@ -68,10 +77,20 @@ impl Unpacked {
         })
     }
 
-    /// The `resources` folder as the `file:` URI `fmi2Instantiate` takes.
+    /// The `resources` folder as the `file:` URI `fmi2Instantiate` takes,
+    /// percent-encoded (RFC 3986: every byte of the path but the
+    /// unreserved characters and `/`), so that a folder whose name holds
+    /// `%`, a space or non-ASCII bytes reaches the FMU as it is.
     pub fn resources_uri(&self) -> String {
-        format!("file://{}/resources/", self.root().display())
+        folder_uri(&self.root().join("resources"))
     }
+}
+
+/// The folder `dir` as a percent-encoded `file:` URI ending in `/`.
+fn folder_uri(dir: &Path) -> String {
+    use std::os::unix::ffi::OsStrExt;
+    let encoded = percent_encoding::percent_encode(dir.as_os_str().as_bytes(), URI_PATH);
+    format!("file://{encoded}/")
 }
 
 /// Reads only `modelDescription.xml` of the FMU at `fmu`.
@@ -296,10 +315,22 @@ mod tests {
         let unpacked = unpack(&path).unwrap();
         let binary = unpacked.binary(&path).unwrap();
         assert_eq!(fs::read(binary).unwrap(), b"ELF");
-        assert!(unpacked.resources_uri().starts_with("file:///"));
+        let uri = unpacked.resources_uri();
+        assert_eq!(
+            uri,
+            format!("file://{}/resources/", unpacked.root().display())
+        );
         let root = unpacked.root().to_path_buf();
         drop(unpacked);
         assert!(!root.exists(), "the temporary folder is removed");
+    }
+
+    #[test]
+    fn a_folder_uri_percent_encodes_all_but_the_unreserved_characters() {
+        assert_eq!(
+            folder_uri(Path::new("/tmp/a%b c/é/x-y_z.~1")),
+            "file:///tmp/a%25b%20c/%C3%A9/x-y_z.~1/"
+        );
     }
 
     #[test]
