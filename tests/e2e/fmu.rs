@@ -809,10 +809,7 @@ fn an_archive_with_paths_that_leave_its_folder_fails_the_run_before_anything_is_
 }
 
 #[test]
-fn an_fmu_without_a_binary_for_this_platform_fails_the_run_and_names_what_it_has() {
-    if crate::skip(crate::Needs::Python) {
-        return;
-    }
+fn an_fmu_without_a_binary_for_this_platform_is_refused_at_load_naming_what_it_has() {
     let w = Workdir::new();
     let bad = doctored(&w, |name, bytes| {
         let name = name.replace(
@@ -821,9 +818,22 @@ fn an_fmu_without_a_binary_for_this_platform_fails_the_run_and_names_what_it_has
         );
         vec![(name, bytes)]
     });
-    w.write("bad.toml", &joint_on(&bad, "native"));
-    let report = fails_readably(&w, "bad.toml", &["binaries/linux64/settle_fmu.so", "win64"]);
-    assert_failed_before_any_sample(&report, &w.path().join("run.mcap"));
+    for backend in ["native", "fmpy"] {
+        w.write("bad.toml", &joint_on(&bad, backend));
+        for command in ["check", "run"] {
+            let output = w.scenario(&[command, "bad.toml"]);
+            assert_exit(&output, 2);
+            let (_, err) = text(&output);
+            assert!(
+                err.contains("bad.toml:")
+                    && err.contains("plant.file")
+                    && err.contains("binaries/linux64/settle_fmu.so is missing")
+                    && err.contains("the FMU has binaries for: win64"),
+                "{backend}, {command}: {err}"
+            );
+        }
+        assert!(!w.path().join("logs").exists(), "nothing was recorded");
+    }
 }
 
 #[test]

@@ -132,6 +132,40 @@ fn description_in(
     })
 }
 
+/// Checks, without unpacking, that the FMU at `fmu` has the binary this
+/// platform loads, `binaries/linux64/<model_identifier>.so`; the error
+/// lists the platforms it has binaries for.
+///
+/// # Errors
+///
+/// [`FmuError::MissingBinary`], or when the file is not a zip.
+pub fn check_binary(fmu: &Path, model_identifier: &str) -> Result<(), FmuError> {
+    let zip = open(fmu)?;
+    let names: Vec<String> = zip
+        .file_names()
+        .filter_map(|name| name.ok().map(|n| n.into_owned()))
+        .collect();
+    let expected = format!("binaries/{PLATFORM}/{model_identifier}.so");
+    if names.contains(&expected) {
+        return Ok(());
+    }
+    let mut platforms: Vec<String> = names
+        .iter()
+        .filter_map(|name| {
+            let rest = name.strip_prefix("binaries/")?;
+            let (platform, file) = rest.split_once('/')?;
+            (!file.is_empty()).then(|| platform.to_string())
+        })
+        .collect();
+    platforms.sort();
+    platforms.dedup();
+    Err(FmuError::MissingBinary {
+        file: fmu.to_path_buf(),
+        expected,
+        platforms,
+    })
+}
+
 /// Checks every entry of the FMU at `fmu` without unpacking it: what a
 /// host that unpacks by itself (fmpy, whose `zipfile` would quietly drop a
 /// `..` rather than refuse the archive) is given only after.
@@ -355,6 +389,29 @@ mod tests {
         let mut entries = vec![("modelDescription.xml", DESCRIPTION.as_bytes())];
         entries.extend_from_slice(extra);
         fmu(dir, &entries)
+    }
+
+    #[test]
+    fn the_binary_check_reads_the_entries_and_lists_the_platforms_there_are() {
+        let dir = tempfile::tempdir().unwrap();
+        let elsewhere = fmu_with(
+            dir.path(),
+            &[
+                ("binaries/win64/m.dll", b"MZ"),
+                ("binaries/darwin64/m.dylib", b"x"),
+                ("binaries/win64/helper.dll", b"MZ"),
+            ],
+        );
+        let err = check_binary(&elsewhere, "m").unwrap_err().to_string();
+        assert!(
+            err.ends_with(
+                "binaries/linux64/m.so is missing (the FMU has binaries for: darwin64, win64)"
+            ),
+            "{err}"
+        );
+        let here = fmu_with(dir.path(), &[("binaries/linux64/m.so", b"ELF")]);
+        assert!(check_binary(&here, "m").is_ok());
+        assert!(check_binary(&here, "other").is_err());
     }
 
     #[test]

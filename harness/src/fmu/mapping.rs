@@ -53,6 +53,13 @@ pub fn fit(spec: &FmuPlantSpec, fmu: &Path) -> Result<Mapping, Vec<Problem>> {
         )]
     })?;
     let mut problems = Vec::new();
+    if let Err(e) = archive::check_binary(fmu, &description.model_identifier) {
+        problems.push(problem(
+            field,
+            e.to_string(),
+            "an FMU with a binary for this platform (binaries/linux64/)",
+        ));
+    }
     if spec.python.is_some() && spec.backend == FmuBackend::Native {
         problems.push(problem(
             "plant.python",
