@@ -57,7 +57,7 @@ pub use compare::{Comparison, ScoreCheck, TraceCheck, Verdict, allowed, compare,
 pub use snapshot::{Recorded, Score, Snapshot};
 pub use trace::{Deviation, MAX_POINTS, Trace};
 
-use crate::cosim::Stop;
+use crate::cosim::{Outcome, Stop};
 use crate::record::ReadError;
 use crate::runner::{RunError, RunOptions, run_scenario};
 use crate::scenario::{self, ScenarioError};
@@ -94,6 +94,15 @@ pub enum GateError {
         reason: String,
         /// The recording of the failed run.
         recording: PathBuf,
+    },
+    /// The run was not started, or ended early, because a stop was
+    /// requested.
+    #[error("{}: not judged: {reason} stopped the gate", file.display())]
+    Stopped {
+        /// The scenario file.
+        file: PathBuf,
+        /// Who asked (the signal).
+        reason: String,
     },
     /// The scenario has no baseline yet.
     #[error("{name}: no baseline {}; make one with `scenario bless {name}`", path.display())]
@@ -141,6 +150,9 @@ pub struct GateOptions {
     pub runs_dir: PathBuf,
     /// Folder of the baselines (`logs/baselines`).
     pub baselines_dir: PathBuf,
+    /// Ends the runs early, their recordings finished, and starts no more,
+    /// when requested.
+    pub stop: Stop,
 }
 
 impl Default for GateOptions {
@@ -148,6 +160,7 @@ impl Default for GateOptions {
         GateOptions {
             runs_dir: "logs/runs".into(),
             baselines_dir: "logs/baselines".into(),
+            stop: Stop::default(),
         }
     }
 }
@@ -164,23 +177,35 @@ pub struct Rerun {
 }
 
 /// Runs the gated scenario in `file` again, recording to a new numbered
-/// file in `runs_dir`, and reads the recording back.
+/// file in `options.runs_dir`, and reads the recording back.
 ///
 /// A scenario without `[gate]` is [`GateError::NotGated`] (and is not run);
-/// a run that fails is [`GateError::RunFailed`].
-pub fn rerun(file: &Path, runs_dir: &Path) -> Result<Rerun, GateError> {
+/// a run that fails is [`GateError::RunFailed`]; once `options.stop` is
+/// requested, a run is not started, or ends at its next tick, and is
+/// [`GateError::Stopped`].
+pub fn rerun(file: &Path, options: &GateOptions) -> Result<Rerun, GateError> {
+    let stopped = |reason: &str| GateError::Stopped {
+        file: file.to_path_buf(),
+        reason: reason.to_string(),
+    };
+    if let Some(reason) = options.stop.requested() {
+        return Err(stopped(reason));
+    }
     let (scenario, source) = scenario::read(file)?;
     if scenario.gate.is_empty() {
         return Err(GateError::NotGated {
             file: file.to_path_buf(),
         });
     }
-    let options = RunOptions {
+    let run_options = RunOptions {
         out: None,
-        runs_dir: runs_dir.to_path_buf(),
-        stop: Stop::default(),
+        runs_dir: options.runs_dir.clone(),
+        stop: options.stop.clone(),
     };
-    let report = run_scenario(&scenario, file, &source, &options, &mut ())?;
+    let report = run_scenario(&scenario, file, &source, &run_options, &mut ())?;
+    if let Outcome::Interrupted { reason, .. } = &report.outcome {
+        return Err(stopped(reason));
+    }
     if let Some((t_s, reason)) = report.outcome.early_end() {
         return Err(GateError::RunFailed {
             reason: reason.to_string(),
@@ -212,7 +237,7 @@ pub struct Checked {
 /// Reruns the scenario in `file` and compares it with its baseline.
 pub fn check(file: &Path, options: &GateOptions) -> Checked {
     let start = Instant::now();
-    let (name, result) = match rerun(file, &options.runs_dir) {
+    let (name, result) = match rerun(file, options) {
         Ok(rerun) => {
             let name = rerun.recorded.snapshot.scenario.clone();
             let path = Baseline::path(&options.baselines_dir, &name);
@@ -255,7 +280,7 @@ pub struct Blessed {
 
 /// Reruns the gated scenario in `file` and writes its baseline.
 pub fn bless(file: &Path, options: &GateOptions) -> Result<Blessed, GateError> {
-    let rerun = rerun(file, &options.runs_dir)?;
+    let rerun = rerun(file, options)?;
     let new = Baseline::of(&rerun.recorded, &rerun.sha256);
     let path = Baseline::path(&options.baselines_dir, &new.scenario);
     let previous = Baseline::read(&path).ok().flatten().map(|old| {

@@ -21,7 +21,8 @@ pub struct Args {
 pub fn run(args: Args) -> CommandOutcome {
     let files = args.selection.files()?;
     let mut exit = Exit::Ok;
-    let results = gate::bless_all(&files, &args.selection.options());
+    let options = args.selection.options();
+    let results = gate::bless_all(&files, &options);
     for result in results.into_iter().filter(|r| args.selection.keeps(r)) {
         match result {
             Ok(blessed) => print!("{}", describe(&blessed)),
@@ -30,6 +31,9 @@ pub fn run(args: Args) -> CommandOutcome {
                 exit = Exit::BadInput;
             }
         }
+    }
+    if options.stop.requested().is_some() {
+        exit = Exit::Interrupted;
     }
     Ok(exit)
 }

@@ -9,6 +9,7 @@
 
 use std::path::{Path, PathBuf};
 
+use super::interrupt::on_signals;
 use super::{CommandOutcome, Exit, Refusal, SCENARIOS_DIR, scenario_files};
 use harness::gate::{self, Checked, GateError, GateOptions, report};
 
@@ -38,11 +39,13 @@ impl Selection {
         !self.scenarios.is_empty() || !matches!(result, Err(GateError::NotGated { .. }))
     }
 
-    /// Where runs and baselines go.
+    /// Where runs and baselines go; SIGINT and SIGTERM end the runs
+    /// gracefully from now on.
     pub fn options(&self) -> GateOptions {
         GateOptions {
             runs_dir: self.runs_dir.clone(),
             baselines_dir: self.baselines.clone(),
+            stop: on_signals(),
         }
     }
 }
@@ -68,7 +71,8 @@ pub struct Args {
 /// summary, writes the reports asked for.
 pub fn run(args: Args) -> CommandOutcome {
     let files = args.selection.files()?;
-    let checked: Vec<Checked> = gate::check_all(&files, &args.selection.options())
+    let options = args.selection.options();
+    let checked: Vec<Checked> = gate::check_all(&files, &options)
         .into_iter()
         .filter(|c| args.selection.keeps(&c.result))
         .collect();
@@ -83,6 +87,9 @@ pub fn run(args: Args) -> CommandOutcome {
         (args.markdown.as_ref(), report::markdown(&checked)),
     ];
     let mut exit = exit_of(&checked);
+    if options.stop.requested().is_some() {
+        exit = Exit::Interrupted;
+    }
     for (path, text) in written {
         let Some(path) = path else { continue };
         if let Err(e) = write(path, &text) {

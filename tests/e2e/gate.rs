@@ -338,3 +338,46 @@ fn shards_one_two_and_three_of_three_merged_give_the_report_of_the_whole_sweep()
     let twice = w.scenario(&["merge", "a", "b", "whole"]);
     assert_exit(&twice, 2);
 }
+
+#[test]
+fn sigint_stops_the_gate_with_every_recording_finished_and_no_verdict_on_the_stopped_run() {
+    let w = workdir(&[]);
+    w.write(
+        "scenarios/long.toml",
+        &scenario("long", 300.0).replace("duration_s = 1.0", "duration_s = 100000.0"),
+    );
+    let child = w
+        .command(&["gate"])
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    let file = w.path().join("logs/runs/long-0001.mcap");
+    let deadline = std::time::Instant::now() + std::time::Duration::from_secs(60);
+    while std::fs::metadata(&file).map_or(0, |m| m.len()) < 400_000 {
+        assert!(
+            std::time::Instant::now() < deadline,
+            "the run wrote too little"
+        );
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    }
+    let signal = Command::new("kill")
+        .args(["-INT", &child.id().to_string()])
+        .status()
+        .unwrap();
+    assert!(signal.success());
+    let output = child.wait_with_output().unwrap();
+    assert_exit(&output, 130);
+    let (_, err) = text(&output);
+    assert!(err.contains("not judged: SIGINT stopped the gate"), "{err}");
+    // The recording is complete: its summary reads, its outcome says why.
+    let recording = harness::record::Recording::open(&file).unwrap();
+    assert!(recording.cut().is_none());
+    let outcome = recording.metadata("outcome").unwrap();
+    assert_eq!(outcome["status"], "interrupted");
+    assert_eq!(outcome["reason"], "SIGINT");
+    assert!(
+        !w.path().join("logs/baselines").exists(),
+        "nothing was blessed"
+    );
+}
