@@ -1,6 +1,7 @@
 //! A small SVG line and point plot: axes with 1–2–5 ticks, a title, axis
 //! labels, a legend. No fonts are measured (text is left to the viewer),
-//! so it needs no system library.
+//! so it needs no system library: where text must fit, its extent is
+//! estimated from the font size ([`text_width`]).
 
 use std::fmt::Write;
 
@@ -52,6 +53,19 @@ pub struct Plot {
 const COLOURS: [&str; 8] = [
     "#1f77b4", "#d62728", "#2ca02c", "#ff7f0e", "#9467bd", "#8c564b", "#e377c2", "#17becf",
 ];
+
+/// The font size of axis and legend text (px), as the `<svg>` sets it.
+const FONT_SIZE: f64 = 12.0;
+/// The widest a character of the sans-serif font is taken to be, in ems:
+/// above the average of common sans-serif faces (about 0.55), so that an
+/// estimated extent holds the text.
+const CHAR_WIDTH_EM: f64 = 0.62;
+
+/// The width `text` is taken to take at [`FONT_SIZE`] (px), no font being
+/// measured.
+fn text_width(text: &str) -> f64 {
+    text.chars().count() as f64 * CHAR_WIDTH_EM * FONT_SIZE
+}
 
 const WIDTH: f64 = 800.0;
 const HEIGHT: f64 = 400.0;
@@ -115,7 +129,7 @@ impl Plot {
         let _ = writeln!(
             out,
             r#"<?xml version="1.0" encoding="UTF-8"?>
-<svg xmlns="http://www.w3.org/2000/svg" width="{WIDTH}" height="{HEIGHT}" viewBox="0 0 {WIDTH} {HEIGHT}" font-family="sans-serif" font-size="12">
+<svg xmlns="http://www.w3.org/2000/svg" width="{WIDTH}" height="{HEIGHT}" viewBox="0 0 {WIDTH} {HEIGHT}" font-family="sans-serif" font-size="{FONT_SIZE}">
 <rect width="{WIDTH}" height="{HEIGHT}" fill="white"/>
 <text x="{}" y="22" text-anchor="middle" font-size="15">{}</text>"#,
             WIDTH / 2.0,
@@ -216,12 +230,18 @@ impl Plot {
             }
         }
         out.push_str("</g>\n");
-        // Legend, top right inside the plot.
+        // Legend, top right inside the plot: as far left as its longest
+        // label needs to end 8 px inside the plot's right edge.
         if self.series.len() > 1 || self.series.iter().any(|s| !s.name.is_empty()) {
+            let longest = self
+                .series
+                .iter()
+                .map(|s| text_width(&s.name))
+                .fold(0.0, f64::max);
+            let x = (LEFT + pw - 8.0 - 26.0 - longest).max(LEFT + 4.0);
             for (k, s) in self.series.iter().enumerate() {
                 let colour = COLOURS[k % COLOURS.len()];
                 let y = TOP + 14.0 + 16.0 * k as f64;
-                let x = LEFT + pw - 170.0;
                 let _ = writeln!(
                     out,
                     r#"<line x1="{x:.2}" y1="{:.2}" x2="{:.2}" y2="{:.2}" stroke="{colour}" stroke-width="3"/><text x="{:.2}" y="{y:.2}">{}</text>"#,
@@ -289,6 +309,36 @@ fn tick_label(v: f64) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_longest_legend_label_ends_inside_the_plot() {
+        let long = "/plant/state.payload_acceleration[0]";
+        let svg = Plot::new("t", "x", "y")
+            .with(long, vec![0.0, 1.0], vec![0.0, 1.0], Style::Line)
+            .with(
+                "/reference.q[0]",
+                vec![0.0, 1.0],
+                vec![1.0, 0.0],
+                Style::Line,
+            )
+            .svg();
+        let label = format!(">{long}</text>");
+        let at = svg.find(&label).unwrap();
+        let x: f64 = svg[..at]
+            .rsplit("<text x=\"")
+            .next()
+            .and_then(|rest| rest.split('"').next())
+            .unwrap()
+            .parse()
+            .unwrap();
+        // 36 characters at 12 px: about 268 px at 0.62 em each; x is
+        // printed to 0.01 px, half of which is rounding.
+        assert!(
+            x + text_width(long) <= WIDTH - RIGHT - 8.0 + 0.005,
+            "label at x = {x}"
+        );
+        assert!(x + text_width(long) > WIDTH / 2.0, "right-aligned: x = {x}");
+    }
 
     #[test]
     fn ticks_are_round_and_inside() {
