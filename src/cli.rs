@@ -62,6 +62,15 @@ impl Refusal {
         }
     }
 
+    /// A command that SIGINT or SIGTERM stopped, `error` saying what was
+    /// left undone.
+    fn interrupted(error: impl std::fmt::Display) -> Self {
+        Refusal {
+            message: format!("error: {error}"),
+            exit: Exit::Interrupted,
+        }
+    }
+
     /// Bad input whose message already names the file, line and column (a
     /// scenario's diagnostics).
     fn located(error: impl std::fmt::Display) -> Self {

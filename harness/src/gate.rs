@@ -97,7 +97,11 @@ pub enum GateError {
     },
     /// The run was not started, or ended early, because a stop was
     /// requested.
-    #[error("{}: not judged: {reason} stopped the gate", file.display())]
+    #[error(
+        "{}: stopped by {reason}: its runs ended with their recordings finished, and nothing \
+         was judged or written from them",
+        file.display()
+    )]
     Stopped {
         /// The scenario file.
         file: PathBuf,

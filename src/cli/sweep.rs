@@ -11,7 +11,9 @@ use std::path::{Path, PathBuf};
 
 use indicatif::{ProgressBar, ProgressStyle};
 
+use super::interrupt::on_signals;
 use super::{CommandOutcome, Exit, Refusal};
+use harness::cosim::Stop;
 use harness::gate::GateError;
 use harness::gate::merge::Report;
 use harness::gate::sweep::{Shard, ShardResults, Sweep};
@@ -35,7 +37,11 @@ pub struct Args {
 
 /// Runs the shard, writes its results and prints the distribution of its scores.
 pub fn run(args: Args) -> CommandOutcome {
-    let (path, results) = sweep(&args).map_err(Refusal::bad_input)?;
+    let stop = on_signals();
+    let (path, results) = sweep(&args, &stop).map_err(|e| match e {
+        GateError::Stopped { .. } => Refusal::interrupted(e),
+        e => Refusal::bad_input(e),
+    })?;
     let report = Report::of(&results.sweep, &results.sha256, &results.results);
     if args.json {
         println!("{}", serde_json::json!({"results": path, "report": report}));
@@ -50,7 +56,7 @@ pub fn run(args: Args) -> CommandOutcome {
     })
 }
 
-fn sweep(args: &Args) -> Result<(PathBuf, ShardResults), GateError> {
+fn sweep(args: &Args, stop: &Stop) -> Result<(PathBuf, ShardResults), GateError> {
     let sweep = Sweep::load(&args.file)?;
     let out = args
         .out
@@ -68,7 +74,7 @@ fn sweep(args: &Args) -> Result<(PathBuf, ShardResults), GateError> {
             .expect("a valid template")
             .progress_chars("=> "),
     );
-    let results = sweep.run(args.shard, &out, &|| bar.inc(1));
+    let results = sweep.run(args.shard, &out, &|| bar.inc(1), stop);
     bar.finish_and_clear();
     let results = results?;
     Ok((results.write(&out)?, results))

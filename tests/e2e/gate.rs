@@ -339,6 +339,32 @@ fn shards_one_two_and_three_of_three_merged_give_the_report_of_the_whole_sweep()
     assert_exit(&twice, 2);
 }
 
+/// The output of `child` sent SIGINT once one of `files` holds 400 kB.
+fn interrupted_once_written(
+    child: std::process::Child,
+    files: &[std::path::PathBuf],
+) -> std::process::Output {
+    let written = || {
+        files
+            .iter()
+            .any(|f| std::fs::metadata(f).map_or(0, |m| m.len()) >= 400_000)
+    };
+    let deadline = std::time::Instant::now() + std::time::Duration::from_secs(60);
+    while !written() {
+        assert!(
+            std::time::Instant::now() < deadline,
+            "the runs wrote too little"
+        );
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    }
+    let signal = Command::new("kill")
+        .args(["-INT", &child.id().to_string()])
+        .status()
+        .unwrap();
+    assert!(signal.success());
+    child.wait_with_output().unwrap()
+}
+
 #[test]
 fn sigint_stops_the_gate_with_every_recording_finished_and_no_verdict_on_the_stopped_run() {
     let w = workdir(&[]);
@@ -353,23 +379,13 @@ fn sigint_stops_the_gate_with_every_recording_finished_and_no_verdict_on_the_sto
         .spawn()
         .unwrap();
     let file = w.path().join("logs/runs/long-0001.mcap");
-    let deadline = std::time::Instant::now() + std::time::Duration::from_secs(60);
-    while std::fs::metadata(&file).map_or(0, |m| m.len()) < 400_000 {
-        assert!(
-            std::time::Instant::now() < deadline,
-            "the run wrote too little"
-        );
-        std::thread::sleep(std::time::Duration::from_millis(20));
-    }
-    let signal = Command::new("kill")
-        .args(["-INT", &child.id().to_string()])
-        .status()
-        .unwrap();
-    assert!(signal.success());
-    let output = child.wait_with_output().unwrap();
+    let output = interrupted_once_written(child, std::slice::from_ref(&file));
     assert_exit(&output, 130);
     let (_, err) = text(&output);
-    assert!(err.contains("not judged: SIGINT stopped the gate"), "{err}");
+    assert!(
+        err.contains("long.toml: stopped by SIGINT: its runs ended with their recordings finished"),
+        "{err}"
+    );
     // The recording is complete: its summary reads, its outcome says why.
     let recording = harness::record::Recording::open(&file).unwrap();
     assert!(recording.cut().is_none());
@@ -380,4 +396,52 @@ fn sigint_stops_the_gate_with_every_recording_finished_and_no_verdict_on_the_sto
         !w.path().join("logs/baselines").exists(),
         "nothing was blessed"
     );
+}
+
+#[test]
+fn sigint_stops_a_sweep_with_its_recordings_finished_and_no_results() {
+    let w = Workdir::new();
+    w.write(
+        "s.toml",
+        &BASE.replace("duration_s = 1.0", "duration_s = 100000.0"),
+    );
+    w.write("sweep.toml", SWEEP);
+    let child = w
+        .command(&["sweep", "sweep.toml", "--out", "out"])
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    // Watch the first recordings to appear in out/runs/.
+    let runs = w.path().join("out/runs");
+    let listed = || -> Vec<std::path::PathBuf> {
+        std::fs::read_dir(&runs)
+            .into_iter()
+            .flatten()
+            .map(|e| e.unwrap().path())
+            .collect()
+    };
+    let deadline = std::time::Instant::now() + std::time::Duration::from_secs(60);
+    while listed().is_empty() {
+        assert!(std::time::Instant::now() < deadline, "no run started");
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    }
+    let output = interrupted_once_written(child, &listed());
+    assert_exit(&output, 130);
+    let (_, err) = text(&output);
+    assert!(err.contains("sweep.toml: stopped by SIGINT"), "{err}");
+    assert!(
+        !w.path().join("out/shard-1-of-1.json").exists(),
+        "no results"
+    );
+    let recorded = listed();
+    assert!(!recorded.is_empty() && recorded.len() < 6, "{recorded:?}");
+    for file in recorded {
+        let recording = harness::record::Recording::open(&file).unwrap();
+        assert!(recording.cut().is_none(), "{}", file.display());
+        assert_eq!(
+            recording.metadata("outcome").unwrap()["status"],
+            "interrupted"
+        );
+    }
 }

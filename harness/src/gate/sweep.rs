@@ -44,7 +44,7 @@ use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use super::{GateError, sha256_hex};
-use crate::cosim::Stop;
+use crate::cosim::{Outcome, Stop};
 use crate::metrics::Scores;
 use crate::runner::{RunOptions, run_scenario};
 use crate::scenario::{self, Scenario};
@@ -337,12 +337,15 @@ impl Sweep {
 
     /// Runs the cases of `shard` in parallel, recording each to a new file
     /// in `dir/runs/`, calling `progress` after each; every case is checked
-    /// before any runs.
+    /// before any runs. Once `stop` is requested, the runs going end at
+    /// their next tick (their files finished), no case starts, and the
+    /// shard has no results: [`GateError::Stopped`].
     pub fn run(
         &self,
         shard: Shard,
         dir: &Path,
         progress: &(dyn Fn() + Sync),
+        stop: &Stop,
     ) -> Result<ShardResults, GateError> {
         let all = self.cases();
         let total = all.len();
@@ -354,13 +357,23 @@ impl Sweep {
         let options = RunOptions {
             out: None,
             runs_dir: dir.join("runs"),
-            stop: Stop::default(),
+            stop: stop.clone(),
+        };
+        let stopped = |reason: &str| GateError::Stopped {
+            file: self.file.clone(),
+            reason: reason.to_string(),
         };
         let results = mine
             .par_iter()
             .map(|(case, (text, scenario))| {
+                if let Some(reason) = stop.requested() {
+                    return Err(stopped(reason));
+                }
                 let report =
                     run_scenario(scenario, &self.case_path(case), text, &options, &mut ())?;
+                if let Outcome::Interrupted { reason, .. } = &report.outcome {
+                    return Err(stopped(reason));
+                }
                 progress();
                 let failure = report
                     .outcome
