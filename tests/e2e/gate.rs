@@ -341,28 +341,11 @@ fn shards_one_two_and_three_of_three_merged_give_the_report_of_the_whole_sweep()
 
 /// The output of `child` sent SIGINT once one of `files` holds 400 kB.
 fn interrupted_once_written(
-    child: std::process::Child,
+    mut child: std::process::Child,
     files: &[std::path::PathBuf],
 ) -> std::process::Output {
-    let written = || {
-        files
-            .iter()
-            .any(|f| std::fs::metadata(f).map_or(0, |m| m.len()) >= 400_000)
-    };
-    let deadline = std::time::Instant::now() + std::time::Duration::from_secs(60);
-    while !written() {
-        assert!(
-            std::time::Instant::now() < deadline,
-            "the runs wrote too little"
-        );
-        std::thread::sleep(std::time::Duration::from_millis(20));
-    }
-    let signal = Command::new("kill")
-        .args(["-INT", &child.id().to_string()])
-        .status()
-        .unwrap();
-    assert!(signal.success());
-    child.wait_with_output().unwrap()
+    crate::await_written(&mut child, files);
+    crate::interrupt(child)
 }
 
 #[test]

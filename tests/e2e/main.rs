@@ -273,6 +273,38 @@ pub fn project_python() -> PathBuf {
     harness::pyenv::python(&root.join(".venv")).expect("the project's Python environment")
 }
 
+/// Waits until one of `files` holds 400 kB (several flushed chunks), the
+/// process `child` that writes them still running.
+pub fn await_written(child: &mut std::process::Child, files: &[PathBuf]) {
+    let written = || {
+        files
+            .iter()
+            .any(|f| std::fs::metadata(f).map_or(0, |m| m.len()) >= 400_000)
+    };
+    let deadline = std::time::Instant::now() + std::time::Duration::from_secs(60);
+    while !written() {
+        assert!(
+            std::time::Instant::now() < deadline,
+            "the run wrote too little"
+        );
+        assert!(
+            child.try_wait().unwrap().is_none(),
+            "the run ended before it was stopped"
+        );
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    }
+}
+
+/// Sends `child` SIGINT and returns what it printed and how it exited.
+pub fn interrupt(child: std::process::Child) -> Output {
+    let signal = Command::new("kill")
+        .args(["-INT", &child.id().to_string()])
+        .status()
+        .unwrap();
+    assert!(signal.success());
+    child.wait_with_output().unwrap()
+}
+
 /// The one JSON object a command printed on stdout.
 pub fn json(output: &Output) -> serde_json::Value {
     serde_json::from_str(text(output).0.trim())

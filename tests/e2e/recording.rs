@@ -111,18 +111,7 @@ fn long_run(w: &Workdir, out: &str, extra: &[&str]) -> std::process::Child {
         .stderr(std::process::Stdio::piped())
         .spawn()
         .unwrap();
-    let deadline = std::time::Instant::now() + std::time::Duration::from_secs(60);
-    while std::fs::metadata(w.path().join(out)).map_or(0, |m| m.len()) < 400_000 {
-        assert!(
-            std::time::Instant::now() < deadline,
-            "the run wrote too little"
-        );
-        assert!(
-            child.try_wait().unwrap().is_none(),
-            "the run ended before it was stopped"
-        );
-        std::thread::sleep(std::time::Duration::from_millis(20));
-    }
+    crate::await_written(&mut child, &[w.path().join(out)]);
     child
 }
 
@@ -205,12 +194,7 @@ fn sigint_ends_the_run_at_its_next_tick_and_finishes_the_file() {
     let w = Workdir::new();
     let file = w.path().join("stopped.mcap");
     let child = long_run(&w, "stopped.mcap", &["--json"]);
-    let signal = std::process::Command::new("kill")
-        .args(["-INT", &child.id().to_string()])
-        .status()
-        .unwrap();
-    assert!(signal.success());
-    let output = child.wait_with_output().unwrap();
+    let output = crate::interrupt(child);
     assert_exit(&output, 130);
     let (out, err) = text(&output);
     assert!(err.contains("e2e: run interrupted at t = "), "{err}");

@@ -8,7 +8,7 @@ use prost_types::field_descriptor_proto::{Label, Type};
 use prost_types::{DescriptorProto, FieldDescriptorProto, FileDescriptorSet};
 use serde_json::Value;
 
-use super::salvage::{Cut, is_complete, salvage};
+use super::salvage::{Cut, complete_summary, salvage};
 use super::{SignalPath, wire};
 use crate::cosim::seconds;
 
@@ -58,25 +58,34 @@ impl Recording {
             path: path.to_path_buf(),
             source,
         })?;
-        let (bytes, cut) = if is_complete(&bytes) || !bytes.starts_with(mcap::MAGIC) {
-            (bytes, None)
-        } else {
-            let (repaired, cut) = salvage(&bytes).map_err(|message| ReadError::Content {
-                path: path.to_path_buf(),
-                message,
-            })?;
-            (repaired, Some(cut))
-        };
         let mcap_error = |source| ReadError::Mcap {
             path: path.to_path_buf(),
             source,
         };
-        let summary = mcap::Summary::read(&bytes)
-            .map_err(mcap_error)?
-            .ok_or_else(|| ReadError::Content {
-                path: path.to_path_buf(),
-                message: "no summary section: the run did not finish".into(),
-            })?;
+        let summary_of = |bytes: &[u8]| {
+            mcap::Summary::read(bytes)
+                .map_err(mcap_error)?
+                .ok_or_else(|| ReadError::Content {
+                    path: path.to_path_buf(),
+                    message: "no summary section: the run did not finish".into(),
+                })
+        };
+        let (bytes, summary, cut) = match complete_summary(&bytes) {
+            Some(summary) => (bytes, summary, None),
+            None if bytes.starts_with(mcap::MAGIC) => {
+                let (repaired, cut) = salvage(&bytes).map_err(|message| ReadError::Content {
+                    path: path.to_path_buf(),
+                    message,
+                })?;
+                let summary = summary_of(&repaired)?;
+                (repaired, summary, Some(cut))
+            }
+            // Not MCAP: the reader's own error says why.
+            None => {
+                let summary = summary_of(&bytes)?;
+                (bytes, summary, None)
+            }
+        };
         let mut metadata = BTreeMap::new();
         for index in &summary.metadata_indexes {
             let record = mcap::read::metadata(&bytes, index).map_err(mcap_error)?;
@@ -94,12 +103,6 @@ impl Recording {
     /// was whole before the cut.
     pub fn cut(&self) -> Option<&Cut> {
         self.cut.as_ref()
-    }
-
-    /// The recording as read: the file's bytes, or those of the complete
-    /// MCAP saved from a file cut short.
-    pub fn bytes(&self) -> &[u8] {
-        &self.bytes
     }
 
     /// The file read.

@@ -44,9 +44,15 @@ impl std::fmt::Display for Cut {
 
 /// A recording whose summary section is whole: every run that finished.
 pub fn is_complete(bytes: &[u8]) -> bool {
-    bytes.len() >= 2 * mcap::MAGIC.len()
-        && bytes.ends_with(mcap::MAGIC)
-        && mcap::Summary::read(bytes).is_ok_and(|s| s.is_some())
+    complete_summary(bytes).is_some()
+}
+
+/// The summary of a recording whose summary section is whole.
+pub(super) fn complete_summary(bytes: &[u8]) -> Option<mcap::Summary> {
+    if bytes.len() < 2 * mcap::MAGIC.len() || !bytes.ends_with(mcap::MAGIC) {
+        return None;
+    }
+    mcap::Summary::read(bytes).ok().flatten()
 }
 
 /// The complete records of the recording `bytes` (which starts with the
