@@ -8,6 +8,7 @@
 //! FMU is started once, the RBF units placed once, the plan built once.
 
 mod controller;
+mod model;
 mod plant;
 mod reference;
 
@@ -25,6 +26,7 @@ use crate::record::{SignalPath, topics};
 use crate::scenario::{PerJoint, Problem, Scenario};
 use crate::scoring::ScoringPlan;
 
+pub use model::{ArmModel, arm_model, required_arm_model};
 pub use plant::model_plant;
 pub use reference::{arm_plan, plan_summary};
 

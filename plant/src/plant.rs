@@ -259,16 +259,21 @@ impl RobotPreset {
             RobotPreset::WaferRobot => presets::wafer_robot(),
         }
     }
+
+    /// The robot, gravity (the preset's) on or off.
+    pub fn robot_with_gravity(self, gravity: bool) -> models::robot::Robot {
+        let mut robot = self.robot();
+        if !gravity {
+            robot.gravity_mps2 = [0.0; 3];
+        }
+        robot
+    }
 }
 
 impl ArmSpec {
     /// The robot as simulated: the preset, with gravity switched as asked.
     pub fn robot(&self) -> models::robot::Robot {
-        let mut robot = self.robot.robot();
-        if !self.gravity {
-            robot.gravity_mps2 = [0.0; 3];
-        }
-        robot
+        self.robot.robot_with_gravity(self.gravity)
     }
 
     /// Where the tool point is at the initial angles (m, base frame).

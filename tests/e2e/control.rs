@@ -286,3 +286,77 @@ fn a_model_error_that_makes_no_robot_is_refused_where_it_is_written() {
         "{err}"
     );
 }
+
+/// `ctrl_planar_bs_nominal` with the tables `tables` appended, written
+/// to `w` as `NAME.toml`.
+fn with_tables(w: &Workdir, name: &str, tables: &str) -> PathBuf {
+    let text = std::fs::read_to_string(committed("planar", "bs", "nominal")).unwrap();
+    w.write(&format!("{name}.toml"), &format!("{text}\n{tables}\n"))
+}
+
+/// Errors of a robot's parameters, as `[model_error]` and `[model]` both
+/// write them (no Coulomb friction: its steep smoothed law, compensated
+/// from sampled rotor speeds, leaves an error of its own).
+const CHANGES: &str = "stiffness_scale = 0.8\nlink_inertia_scale = 1.2\n\
+                       rotor_inertia_scale = 1.2\nviscous_friction_nms_per_rad = 1.0\n";
+
+#[test]
+fn a_model_table_is_what_backstepping_inverts_whatever_the_plant_is() {
+    let w = Workdir::new();
+    let plant = format!("[model_error]\n{CHANGES}");
+    let mismatched = run(&w, &with_tables(&w, "mismatched", &plant), "mismatched");
+    // The preset named as the model is the plant's nominal model, which the
+    // law inverts without a `[model]`: the same run, bit for bit.
+    let named = format!("{plant}\n[model]\nrobot = \"planar_2link\"\n");
+    let nominal = run(&w, &with_tables(&w, "nominal", &named), "nominal");
+    let commands = |r: &Recording| r.vectors("/control/command", "tau").unwrap().1;
+    assert_eq!(commands(&mismatched), commands(&nominal));
+    // A model with the plant's own errors is the exact model of that
+    // plant: the error decays to nothing once the reference rests, as on
+    // the nominal arm, where the mismatch leaves it standing.
+    let exact = format!("{named}{CHANGES}");
+    let exact = run(&w, &with_tables(&w, "exact", &exact), "exact");
+    let (off, on) = (rms_from(&mismatched, 3.0), rms_from(&exact, 3.0));
+    assert!(on < 1e-12, "RMS over the last second {on:e} rad");
+    assert!(
+        off > 1e-6,
+        "RMS over the last second without the model {off:e} rad"
+    );
+}
+
+/// `ctrl_planar_bs_nominal` with a `[model]` of `robot` and the `extra`
+/// lines, written to `w` as `NAME.toml`.
+fn with_model(w: &Workdir, name: &str, robot: &str, extra: &str) -> PathBuf {
+    with_tables(w, name, &format!("[model]\nrobot = \"{robot}\"\n{extra}"))
+}
+
+#[test]
+fn a_model_of_another_arm_or_with_a_setting_that_does_not_fit_is_refused_at_its_field() {
+    let w = Workdir::new();
+    for (robot, extra, field, message) in [
+        ("ur16e", "", "model.robot", "the plant 2"),
+        (
+            "planar_2link",
+            "stiffness_scale = [1.0, 1.0, 1.0]",
+            "model.stiffness_scale",
+            "3 values for 2 joint(s)",
+        ),
+        (
+            "planar_2link",
+            "payload_kg = -1.0",
+            "model.payload_kg",
+            "-1",
+        ),
+    ] {
+        with_model(&w, "bad", robot, extra);
+        let output = w.scenario(&["run", "bad.toml", "--out", "bad.mcap"]);
+        assert_exit(&output, 2);
+        let err = text(&output).1;
+        assert!(err.starts_with("bad.toml:"), "{err}");
+        assert!(
+            err.contains(field) && err.contains(message),
+            "{extra}: {err}"
+        );
+        assert!(!w.path().join("bad.mcap").exists());
+    }
+}

@@ -201,6 +201,68 @@ fn the_rapier_arm_its_fmu_through_fmpy_and_natively_give_the_same_trajectory() {
     assert!((last["q"][0] - 0.8).abs() < 0.05, "{last:?}");
 }
 
+#[test]
+fn a_neuroadaptive_law_and_a_plan_on_the_arm_model_against_fmus_follow_the_native_plant() {
+    if crate::skip(crate::Needs::Python) {
+        return;
+    }
+    // The controller inverts, and the plan is made on, the `[model]` the
+    // FMU scenarios name, which is the native plant's own nominal model:
+    // the same law and the same plan on the same physics, bit for bit.
+    let cases = [
+        ("ctrl_ur16e_nn_nominal", "fmu_ur16e_nn", 0, 0.8),
+        ("plan_wafer_case1", "fmu_wafer_plan", 1, 2.5312),
+    ];
+    for (plant, fmu, joint, goal) in cases {
+        let w = Workdir::new();
+        let (fmpy, native) = (format!("{fmu}_fmpy"), format!("{fmu}_native"));
+        let plant = assert_fmus_follow(&w, plant, &fmpy, &native);
+        let last = states(&plant).pop().unwrap();
+        assert!((last["q"][joint] - goal).abs() < 1e-3, "{fmu}: {last:?}");
+    }
+}
+
+/// The bundled FMU scenario `name` without its `[model]` table, its
+/// exported plant named by absolute path, written to `w` as `bad.toml`;
+/// the line of `field_text` in it.
+fn without_model(w: &Workdir, name: &str, field_text: &str) -> usize {
+    let text = std::fs::read_to_string(bundled(name)).unwrap();
+    let plants = root().join("scenarios/plants").display().to_string();
+    let start = text.find("\n[model]").unwrap() + 1;
+    let end = start + text[start..].find("\n\n").unwrap() + 2;
+    let bad =
+        format!("{}{}", &text[..start], &text[end..]).replace("\"plants", &format!("\"{plants}"));
+    w.write("bad.toml", &bad);
+    bad[..bad.find(field_text).unwrap()].matches('\n').count() + 1
+}
+
+#[test]
+fn a_model_based_controller_or_a_plan_against_an_fmu_without_a_model_is_refused_at_its_field() {
+    for (name, field, field_text) in [
+        (
+            "fmu_ur16e_nn_native",
+            "controller.kind",
+            "kind = \"neuroadaptive",
+        ),
+        (
+            "fmu_wafer_plan_native",
+            "reference.kind",
+            "kind = \"planned",
+        ),
+    ] {
+        let w = Workdir::new();
+        let line = without_model(&w, name, field_text);
+        let output = w.scenario(&["run", "bad.toml", "--out", "run.mcap"]);
+        assert_exit(&output, 2);
+        let err = text(&output).1;
+        assert!(err.starts_with(&format!("bad.toml:{line}:")), "{err}");
+        assert!(err.contains(field), "{err}");
+        assert!(err.contains("no model of its own"), "{err}");
+        assert!(err.contains("[model]") && err.contains("robot = "), "{err}");
+        assert!(!w.path().join("run.mcap").exists());
+    }
+}
+
 /// Exports `scenario`'s plant to `out` in `w` with `scenario fmu export`.
 fn export(w: &Workdir, scenario: &str, out: &str) -> PathBuf {
     assert_exit(&w.scenario(&["fmu", "export", scenario, "--out", out]), 0);

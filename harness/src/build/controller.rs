@@ -14,6 +14,7 @@ use models::robot::Robot;
 use models::{Controller, Reference, ReferenceSample};
 
 use super::clock;
+use super::model::required_arm_model;
 use crate::scenario::{
     BacksteppingSpec, ControllerSpec, NetworkSpec, PerJoint, PlantSpec, Problem, Scenario,
 };
@@ -39,13 +40,7 @@ pub(super) fn controller(
             };
             let gravity = match pd.gravity_compensation {
                 false => None,
-                true => Some(nominal_gravity(&scenario.plant).ok_or_else(|| {
-                    vec![Problem::new(
-                        "controller.gravity_compensation",
-                        "this plant has no rigid model to compensate gravity with",
-                        "false",
-                    )]
-                })?),
+                true => Some(gravity_model(scenario)?),
             };
             Box::new(Stateful::new(Pd::new(gains, gravity)))
         }
@@ -55,16 +50,15 @@ pub(super) fn controller(
                 kd: gains("kd", &ct.kd)?,
             };
             Box::new(Stateful::new(ComputedTorque::new(
-                nominal_arm(&scenario.plant)?,
+                inverted_arm(scenario)?,
                 gains,
             )))
         }
-        ControllerSpec::Backstepping(b) => Box::new(Stateful::new(backstepping(
-            b,
-            nominal_arm(&scenario.plant)?,
-        )?)),
+        ControllerSpec::Backstepping(b) => {
+            Box::new(Stateful::new(backstepping(b, inverted_arm(scenario)?)?))
+        }
         ControllerSpec::Neuroadaptive(b) => {
-            let model = nominal_arm(&scenario.plant)?;
+            let model = inverted_arm(scenario)?;
             let missing = |table: &str| {
                 vec![Problem::new(
                     "controller",
@@ -161,16 +155,16 @@ fn per_joint(path: &str, value: &PerJoint, joints: usize) -> Result<Vec<f64>, Ve
     })
 }
 
-/// The nominal model of the plant's arm, which the model-based laws
-/// invert (a `[model_error]` changes the plant, not this).
-fn nominal_arm(plant: &PlantSpec) -> Result<Robot, Vec<Problem>> {
-    plant.nominal_robot().ok_or_else(|| {
-        vec![Problem::new(
-            "controller.kind",
-            "this plant has no arm model to invert",
-            "an arm plant, e.g. plant kind = \"flexible_joint_arm\"",
-        )]
-    })
+/// The arm model the model-based laws invert ([`required_arm_model`]; a
+/// `[model_error]` changes the plant, not this).
+fn inverted_arm(scenario: &Scenario) -> Result<Robot, Vec<Problem>> {
+    required_arm_model(
+        scenario,
+        "controller.kind",
+        "this controller inverts an arm model",
+    )
+    .map(|model| model.robot)
+    .map_err(|p| vec![p])
 }
 
 /// The backstepping law of `spec` on `model`.
@@ -244,18 +238,24 @@ fn read_network(path: &std::path::Path) -> Result<RbfNetwork, String> {
         .map_err(|e| format!("{}: {e}", path.display()))
 }
 
-/// The gravity model a controller compensates with: the plant's nominal
-/// robot ([`PlantSpec::nominal_robot`]); `None` for a plant without one
-/// (the flexible-link arm, an FMU).
-fn nominal_gravity(plant: &PlantSpec) -> Option<GravityCompensation> {
-    if let PlantSpec::FlexibleJoint(p) = plant {
-        return Some(GravityCompensation {
+/// The gravity model a controller compensates with: the single joint's
+/// own (plant kind `flexible_joint`, no `[model]`), else the arm model's
+/// ([`required_arm_model`]).
+fn gravity_model(scenario: &Scenario) -> Result<GravityCompensation, Vec<Problem>> {
+    if let (PlantSpec::FlexibleJoint(p), None) = (&scenario.plant, &scenario.model) {
+        return Ok(GravityCompensation {
             stiffness_nm_per_rad: vec![p.stiffness_nm_per_rad],
             gravity: Arc::new(p.clone()),
         });
     }
-    let robot = plant.nominal_robot()?;
-    Some(GravityCompensation {
+    let robot = required_arm_model(
+        scenario,
+        "controller.gravity_compensation",
+        "compensating gravity needs an arm model",
+    )
+    .map_err(|p| vec![p])?
+    .robot;
+    Ok(GravityCompensation {
         stiffness_nm_per_rad: robot
             .joints
             .iter()

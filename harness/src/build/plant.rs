@@ -49,7 +49,7 @@ pub fn model_plant(
             )),
         };
     };
-    let robot = error.apply(arm.robot(), arm.tool_m)?;
+    let robot = error.changes().apply(arm.robot(), arm.tool_m)?;
     spec.build(Some(robot)).map_err(|p| {
         Problem::new(
             "model_error",

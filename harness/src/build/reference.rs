@@ -15,6 +15,7 @@ use models::shaping::apply::{
     zero_time_delay,
 };
 
+use super::model::required_arm_model;
 use crate::scenario::{
     PathSpec, PlantSpec, Problem, ReferenceKind, ReferenceSpec, Scenario, ShapingMethod,
     ShapingSpace,
@@ -94,20 +95,24 @@ pub(super) fn unshaped_end_s(scenario: &Scenario, plan: Option<&ArmPlan>) -> f64
     }
 }
 
-/// The plan of a `planned` reference: `[plan]` for the plant's arm from
-/// `reference.from` to `reference.to`, not yet solved.
+/// The plan of a `planned` reference: `[plan]` for the arm model
+/// ([`required_arm_model`]) from `reference.from` to `reference.to`, not
+/// yet solved.
 pub fn arm_plan(scenario: &Scenario) -> Result<Arc<ArmPlan>, Problem> {
     let r = &scenario.reference;
-    let (Some(task), Some(arm), Some(from), Some(to)) =
-        (&scenario.plan, scenario.plant.arm(), &r.from, &r.to)
-    else {
+    let (Some(task), Some(from), Some(to)) = (&scenario.plan, &r.from, &r.to) else {
         return Err(Problem::new(
             "reference",
-            "a planned reference needs an arm plant, a [plan], `from` and `to`",
-            "plant kind = \"flexible_joint_arm\" with a [plan] table",
+            "a planned reference needs a [plan], `from` and `to`",
+            "a [plan] table and joint positions `from`, `to`",
         ));
     };
-    ArmPlan::new(task, &arm.robot(), arm.tool_m, from, to)
+    let model = required_arm_model(
+        scenario,
+        "reference.kind",
+        "a planned reference needs an arm model to plan on",
+    )?;
+    ArmPlan::new(task, &model.robot, model.tool_m, from, to)
         .map(Arc::new)
         .map_err(|e| {
             let field = match e.field {

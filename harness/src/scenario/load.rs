@@ -97,6 +97,7 @@ pub(super) fn parse(file: &Path, source: &str) -> Result<Scenario, ScenarioError
         gate: common.gate,
         limits: common.limits,
         model_error: common.model_error,
+        model: common.model,
         plan: common.plan,
     })
 }

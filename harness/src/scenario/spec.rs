@@ -44,6 +44,8 @@ pub struct Scenario {
     pub limits: Limits,
     /// How the simulated robot differs from the nominal one.
     pub model_error: Option<ModelErrorSpec>,
+    /// `[model]`: the arm model-based controllers and the planner use.
+    pub model: Option<ModelSpec>,
     /// `[plan]`: the planning task of a `planned` reference (seed ch. 5).
     pub plan: Option<ArmTask>,
 }
@@ -72,6 +74,7 @@ pub(super) struct Common {
     #[serde(default)]
     pub limits: Limits,
     pub model_error: Option<ModelErrorSpec>,
+    pub model: Option<ModelSpec>,
     pub plan: Option<ArmTask>,
 }
 
@@ -205,10 +208,29 @@ impl NetworkSpec {
     }
 }
 
+/// The [`RobotChanges`] of table `section` read into `spec`, a struct with
+/// the fields [`CHANGE_NAMES`] and `payload_kg` (`[model_error]`, `[model]`).
+macro_rules! robot_changes {
+    ($section:literal, $spec:expr) => {
+        RobotChanges::new(
+            $section,
+            [
+                &$spec.stiffness_scale,
+                &$spec.link_inertia_scale,
+                &$spec.rotor_inertia_scale,
+                &$spec.coulomb_friction_nm,
+                &$spec.viscous_friction_nms_per_rad,
+            ],
+            $spec.payload_kg,
+        )
+    };
+}
+
 /// `[model_error]`: how the simulated robot differs from the nominal one
 /// that `[plant]` names, which every controller's model is built from
-/// (plant kind `flexible_joint_arm`). Each setting is one number for every
-/// joint or one per joint; a scale multiplies the nominal value.
+/// unless a `[model]` says otherwise (plant kind `flexible_joint_arm`).
+/// Each setting is one number for every joint or one per joint; a scale
+/// multiplies the nominal value.
 #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct ModelErrorSpec {
@@ -229,48 +251,127 @@ pub struct ModelErrorSpec {
 }
 
 impl ModelErrorSpec {
-    /// The settings with their names in the file, `None` where absent.
-    pub fn per_joint(&self) -> [(&'static str, Option<&PerJoint>); 5] {
-        [
-            ("stiffness_scale", self.stiffness_scale.as_ref()),
-            ("link_inertia_scale", self.link_inertia_scale.as_ref()),
-            ("rotor_inertia_scale", self.rotor_inertia_scale.as_ref()),
-            ("coulomb_friction_nm", self.coulomb_friction_nm.as_ref()),
-            (
-                "viscous_friction_nms_per_rad",
-                self.viscous_friction_nms_per_rad.as_ref(),
-            ),
-        ]
+    /// The changes it makes to the nominal robot.
+    pub fn changes(&self) -> RobotChanges<'_> {
+        robot_changes!("model_error", self)
+    }
+}
+
+/// `[model]`: the arm that the model-based controllers (computed torque,
+/// backstepping, neuroadaptive backstepping, PD's gravity compensation)
+/// invert and a `planned` reference is planned on. Without it they use the
+/// plant's nominal model; a plant that has none (an FMU) needs it. A plant
+/// that differs from this model is a model error of any plant kind.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ModelSpec {
+    /// The robot preset the model starts from.
+    pub robot: RobotPreset,
+    /// Gravity on (the preset's) or off.
+    #[serde(default = "yes")]
+    pub gravity: bool,
+    /// The tool-centre point in the last link frame (m).
+    #[serde(default)]
+    pub tool_m: [f64; 3],
+    /// The model's joint stiffnesses K are these times the preset's.
+    pub stiffness_scale: Option<PerJoint>,
+    /// The model's link masses and inertia tensors are these times the preset's.
+    pub link_inertia_scale: Option<PerJoint>,
+    /// The model's rotor inertias J are these times the preset's.
+    pub rotor_inertia_scale: Option<PerJoint>,
+    /// A point mass (kg) at the tool-centre point that the model carries.
+    #[serde(default)]
+    pub payload_kg: f64,
+    /// Coulomb friction the model compensates on each rotor (N·m), added to
+    /// the preset's.
+    pub coulomb_friction_nm: Option<PerJoint>,
+    /// Viscous friction the model compensates on each rotor (N·m·s/rad),
+    /// added to the preset's.
+    pub viscous_friction_nms_per_rad: Option<PerJoint>,
+}
+
+fn yes() -> bool {
+    true
+}
+
+impl ModelSpec {
+    /// The changes it makes to the preset.
+    pub fn changes(&self) -> RobotChanges<'_> {
+        robot_changes!("model", self)
     }
 
-    /// The plant's robot: `nominal` with these errors, the payload at
-    /// `tool_m` in the last link frame.
+    /// The model's robot: the preset, gravity switched, with its changes.
+    ///
+    /// # Errors
+    ///
+    /// A setting that does not fit the robot's joints, at its field.
+    pub fn robot(&self) -> Result<models::robot::Robot, super::Problem> {
+        self.changes()
+            .apply(self.robot.robot_with_gravity(self.gravity), self.tool_m)
+    }
+}
+
+/// Changes to a robot's parameters as `[model_error]` or `[model]` give
+/// them: scales of the stiffnesses, link inertias and rotor inertias,
+/// rotor friction added, a point mass at the tool-centre point.
+#[derive(Debug, Clone, Copy)]
+pub struct RobotChanges<'a> {
+    /// The table they are read from.
+    pub section: &'static str,
+    /// The per-joint settings with their names in the file, `None` where absent.
+    pub per_joint: [(&'static str, Option<&'a PerJoint>); 5],
+    /// The point mass (kg).
+    pub payload_kg: f64,
+}
+
+/// The names of [`RobotChanges::per_joint`]'s settings, in its order.
+const CHANGE_NAMES: [&str; 5] = [
+    "stiffness_scale",
+    "link_inertia_scale",
+    "rotor_inertia_scale",
+    "coulomb_friction_nm",
+    "viscous_friction_nms_per_rad",
+];
+
+impl<'a> RobotChanges<'a> {
+    /// The changes of table `section`: the settings named [`CHANGE_NAMES`],
+    /// in that order, and the point mass.
+    fn new(section: &'static str, values: [&'a Option<PerJoint>; 5], payload_kg: f64) -> Self {
+        RobotChanges {
+            section,
+            per_joint: std::array::from_fn(|k| (CHANGE_NAMES[k], values[k].as_ref())),
+            payload_kg,
+        }
+    }
+
+    /// `robot` with these changes, the payload at `tool_m` in the last
+    /// link frame.
     ///
     /// # Errors
     ///
     /// A setting that does not fit the robot's joints, at its field.
     pub fn apply(
         &self,
-        mut nominal: models::robot::Robot,
+        mut robot: models::robot::Robot,
         tool_m: [f64; 3],
     ) -> Result<models::robot::Robot, super::Problem> {
-        let n = nominal.dof();
+        let n = robot.dof();
         let values = |(name, v): (&str, Option<&PerJoint>), default: f64| {
             v.map_or(Some(vec![default; n]), |v| v.for_joints(n))
                 .ok_or_else(|| super::Problem {
-                    path: format!("model_error.{name}"),
+                    path: format!("{}.{name}", self.section),
                     message: format!("does not fit the robot's {n} joints"),
                     allowed: format!("one number, or an array of {n}"),
                 })
         };
-        let [stiffness, inertia, rotor, coulomb, viscous] = self.per_joint();
+        let [stiffness, inertia, rotor, coulomb, viscous] = self.per_joint;
         let (stiffness, inertia, rotor) = (
             values(stiffness, 1.0)?,
             values(inertia, 1.0)?,
             values(rotor, 1.0)?,
         );
         let (coulomb, viscous) = (values(coulomb, 0.0)?, values(viscous, 0.0)?);
-        for (i, joint) in nominal.joints.iter_mut().enumerate() {
+        for (i, joint) in robot.joints.iter_mut().enumerate() {
             joint.drive.stiffness_nm_per_rad *= stiffness[i];
             joint.drive.motor_inertia_kgm2 *= rotor[i];
             joint.drive.coulomb_friction_nm += coulomb[i];
@@ -283,11 +384,11 @@ impl ModelErrorSpec {
                 .for_each(|v| *v *= inertia[i]);
         }
         if self.payload_kg > 0.0
-            && let Some(last) = nominal.joints.last_mut()
+            && let Some(last) = robot.joints.last_mut()
         {
             last.link = last.link.with_point_mass(self.payload_kg, tool_m);
         }
-        Ok(nominal)
+        Ok(robot)
     }
 }
 

@@ -5,8 +5,8 @@
 
 use super::Problem;
 use super::spec::{
-    BacksteppingSpec, ControllerSpec, PerJoint, PlantSpec, ReferenceKind, Scenario, ShaperKind,
-    ShapingMethod, ShapingSpace,
+    BacksteppingSpec, ControllerSpec, PerJoint, PlantSpec, ReferenceKind, RobotChanges, Scenario,
+    ShaperKind, ShapingMethod, ShapingSpace,
 };
 use crate::metrics;
 
@@ -91,6 +91,7 @@ pub fn check(scenario: &Scenario) -> Vec<Problem> {
     let joints = scenario.plant.joints();
     check_controller(&mut c, &scenario.controller, joints);
     check_model_error(&mut c, scenario, joints);
+    check_model(&mut c, scenario, joints);
     check_reference(&mut c, scenario, joints);
     check_plan_section(&mut c, scenario);
     check_shaper(&mut c, scenario);
@@ -300,19 +301,47 @@ fn check_model_error(c: &mut Checks, s: &Scenario, joints: usize) {
             "plant kind = \"flexible_joint_arm\", or remove [model_error]",
         );
     }
-    for (name, value) in error.per_joint() {
+    check_changes(c, &error.changes(), joints);
+}
+
+/// `[model]`: a robot of the plant's joints, and values that make one.
+fn check_model(c: &mut Checks, s: &Scenario, joints: usize) {
+    let Some(model) = &s.model else {
+        return;
+    };
+    let dof = model.robot.robot().dof();
+    if dof != joints {
+        c.fail(
+            "model.robot",
+            format!("{:?} has {dof} joints, the plant {joints}", model.robot),
+            format!("a robot of {joints} joint(s)"),
+        );
+    }
+    if model.tool_m.iter().any(|v| !v.is_finite()) {
+        c.fail("model.tool_m", "not finite", "three finite numbers (m)");
+    }
+    check_changes(c, &model.changes(), dof);
+}
+
+/// Changes to a robot of `joints` joints: positive scales, non-negative
+/// friction and payload, one value or one per joint.
+fn check_changes(c: &mut Checks, changes: &RobotChanges, joints: usize) {
+    for (name, value) in changes.per_joint {
         let Some(value) = value else { continue };
         let each = if name.ends_with("_scale") {
             Checks::positive
         } else {
             Checks::non_negative
         };
-        c.per_joint(&format!("model_error.{name}"), value, joints, each);
+        c.per_joint(&format!("{}.{name}", changes.section), value, joints, each);
     }
-    c.non_negative("model_error.payload_kg", error.payload_kg);
+    c.non_negative(
+        &format!("{}.payload_kg", changes.section),
+        changes.payload_kg,
+    );
 }
 
-/// A `planned` reference: an arm plant, a `[plan]`, joint positions, no
+/// A `planned` reference: a `[plan]`, joint positions, no
 /// shaper; and `[plan]` only with one.
 fn check_plan_section(c: &mut Checks, s: &Scenario) {
     let r = &s.reference;
@@ -325,13 +354,6 @@ fn check_plan_section(c: &mut Checks, s: &Scenario) {
             );
         }
         return;
-    }
-    if s.plant.arm().is_none() {
-        c.fail(
-            "reference.kind",
-            "a planned reference needs an arm plant",
-            "plant kind = \"flexible_joint_arm\" or \"rapier.flexible_joint_arm\"",
-        );
     }
     if s.plan.is_none() {
         c.fail(
