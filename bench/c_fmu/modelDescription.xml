@@ -28,6 +28,7 @@
     <Unit name="kg"><BaseUnit kg="1"/></Unit>
     <Unit name="N/m"><BaseUnit kg="1" s="-2"/></Unit>
     <Unit name="N.s/m"><BaseUnit kg="1" s="-1"/></Unit>
+    <Unit name="s"><BaseUnit s="1"/></Unit>
   </UnitDefinitions>
 
   <LogCategories>
@@ -72,6 +73,17 @@
     <ScalarVariable name="x0_m" valueReference="6" causality="parameter" variability="fixed"
                     initial="exact" description="Initial position (the mass starts at rest)">
       <Real unit="m" start="0"/>
+    </ScalarVariable>
+    <!-- 8 -->
+    <ScalarVariable name="end_time_s" valueReference="7" causality="parameter" variability="fixed"
+                    initial="exact" description="When the FMU ends the simulation (fmi2Discard)">
+      <Real unit="s" min="0" start="1e300"/>
+    </ScalarVariable>
+    <!-- 9 -->
+    <ScalarVariable name="ends_simulation" valueReference="0" causality="parameter"
+                    variability="fixed" initial="exact"
+                    description="Whether the discard at end_time_s says fmi2Terminated">
+      <Boolean start="true"/>
     </ScalarVariable>
   </ModelVariables>
 

@@ -10,17 +10,26 @@
  *
  *     v += h (force - c v - k x) / m;   x += h v
  *
+ * The FMU can end the simulation itself, as models with a stop time of
+ * their own do: the step that reaches parameter `end_time_s` (default
+ * 1e300 s, never) goes only as far as that time and returns fmi2Discard;
+ * fmi2GetRealStatus(fmi2LastSuccessfulTime) is then `end_time_s` and
+ * fmi2GetBooleanStatus(fmi2Terminated) is the Boolean parameter
+ * `ends_simulation` (default true; false makes the discard one that a host
+ * would have to retry).
+ *
  * Written like a third-party FMU, for measuring what a host spends on a
  * communication step when the model itself costs next to nothing. The
  * variables and their value references are those of modelDescription.xml
  * next to this file; build both into an FMU with bench/build_c_fmu.py.
  *
  * What is supported: co-simulation, any number of instances per process,
- * Real get/set, fmi2Reset, variable communication step sizes. Every
- * other optional capability (FMU state, directional derivatives, input
- * interpolation, output derivatives, asynchronous steps, status queries)
- * is declared absent in the model description, and its function logs an
- * error and returns fmi2Error. Errors are always logged, through the
+ * Real get/set, Boolean set, fmi2Reset, variable communication step
+ * sizes, the status queries fmi2LastSuccessfulTime and fmi2Terminated
+ * after a discarded step. Every other optional capability (FMU state,
+ * directional derivatives, input interpolation, output derivatives,
+ * asynchronous steps, the other status queries) is declared absent in the
+ * model description, and its function logs an error and returns fmi2Error. Errors are always logged, through the
  * environment's logger with category "logStatusError", whatever loggingOn
  * says: this FMU has no debug messages for it to switch.
  */
@@ -44,8 +53,12 @@ enum {
     VR_STIFFNESS,
     VR_DAMPING,
     VR_X0,
+    VR_END_TIME,
     N_VARIABLES
 };
+
+/* The value reference of the one Boolean variable. */
+#define VR_ENDS_SIMULATION 0
 
 /* The start values, by value reference. */
 static const fmi2Real START[N_VARIABLES] = {
@@ -56,6 +69,7 @@ static const fmi2Real START[N_VARIABLES] = {
     [VR_STIFFNESS] = 100.0,
     [VR_DAMPING] = 2.0,
     [VR_X0] = 0.0,
+    [VR_END_TIME] = 1e300,
 };
 
 /* The variables' names, by value reference, for messages. */
@@ -67,6 +81,7 @@ static const char *const NAMES[N_VARIABLES] = {
     [VR_STIFFNESS] = "stiffness_n_per_m",
     [VR_DAMPING] = "damping_ns_per_m",
     [VR_X0] = "x0_m",
+    [VR_END_TIME] = "end_time_s",
 };
 
 /* The states of the FMI 2.0 co-simulation state machine that matter here,
@@ -76,11 +91,14 @@ typedef enum {
     MODE_INITIALIZATION = 1 << 1,
     MODE_STEP_COMPLETE = 1 << 2,
     MODE_TERMINATED = 1 << 3,
-    MODE_ERROR = 1 << 4
+    MODE_ERROR = 1 << 4,
+    MODE_STEP_FAILED = 1 << 5
 } Mode;
 
 typedef struct {
     fmi2Real values[N_VARIABLES];
+    fmi2Boolean ends_simulation;
+    fmi2Real last_successful_time;
     Mode mode;
     char *name;
     fmi2CallbackFunctions functions; /* a copy: the host's need not outlive fmi2Instantiate */
@@ -99,6 +117,7 @@ static const char *mode_name(Mode mode) {
     case MODE_INITIALIZATION: return "initializationMode";
     case MODE_STEP_COMPLETE: return "stepComplete";
     case MODE_TERMINATED: return "terminated";
+    case MODE_STEP_FAILED: return "stepFailed";
     default: return "error";
     }
 }
@@ -141,6 +160,10 @@ static int parameters_valid(Instance *inst) {
     }
     if (!isfinite(p[VR_X0])) {
         LOG_ERROR(inst, "x0_m = %g: must be finite", p[VR_X0]);
+        return 0;
+    }
+    if (!(p[VR_END_TIME] > 0.0)) {
+        LOG_ERROR(inst, "end_time_s = %g: must be positive", p[VR_END_TIME]);
         return 0;
     }
     return 1;
@@ -230,6 +253,7 @@ fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType,
     }
     strcpy(name, instanceName);
     memcpy(inst->values, START, sizeof START);
+    inst->ends_simulation = fmi2True;
     inst->mode = MODE_INSTANTIATED;
     inst->name = name;
     inst->functions = *functions;
@@ -277,7 +301,7 @@ fmi2Status fmi2ExitInitializationMode(fmi2Component c) {
 
 fmi2Status fmi2Terminate(fmi2Component c) {
     Instance *inst = c;
-    if (!allowed(inst, "fmi2Terminate", MODE_STEP_COMPLETE)) {
+    if (!allowed(inst, "fmi2Terminate", MODE_STEP_COMPLETE | MODE_STEP_FAILED)) {
         return fail(inst);
     }
     inst->mode = MODE_TERMINATED;
@@ -287,6 +311,7 @@ fmi2Status fmi2Terminate(fmi2Component c) {
 fmi2Status fmi2Reset(fmi2Component c) {
     Instance *inst = c;
     memcpy(inst->values, START, sizeof START);
+    inst->ends_simulation = fmi2True;
     inst->mode = MODE_INSTANTIATED;
     return fmi2OK;
 }
@@ -297,7 +322,8 @@ fmi2Status fmi2GetReal(fmi2Component c, const fmi2ValueReference vr[], size_t nv
                        fmi2Real value[]) {
     Instance *inst = c;
     if (!allowed(inst, "fmi2GetReal",
-                 MODE_INITIALIZATION | MODE_STEP_COMPLETE | MODE_TERMINATED | MODE_ERROR)) {
+                 MODE_INITIALIZATION | MODE_STEP_COMPLETE | MODE_STEP_FAILED | MODE_TERMINATED |
+                     MODE_ERROR)) {
         return fail(inst);
     }
     if (inst->mode == MODE_INITIALIZATION) {
@@ -328,6 +354,7 @@ fmi2Status fmi2SetReal(fmi2Component c, const fmi2ValueReference vr[], size_t nv
         case VR_STIFFNESS:
         case VR_DAMPING:
         case VR_X0:
+        case VR_END_TIME:
             if (inst->mode == MODE_STEP_COMPLETE) {
                 LOG_ERROR(inst, "fmi2SetReal: parameter %s is fixed after initialization",
                           NAMES[vr[i]]);
@@ -374,8 +401,18 @@ fmi2Status fmi2SetInteger(fmi2Component c, const fmi2ValueReference vr[], size_t
 
 fmi2Status fmi2SetBoolean(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
                           const fmi2Boolean value[]) {
-    (void)value;
-    return no_variables(c, "fmi2SetBoolean", vr, nvr);
+    Instance *inst = c;
+    if (!allowed(inst, "fmi2SetBoolean", MODE_INSTANTIATED | MODE_INITIALIZATION)) {
+        return fail(inst);
+    }
+    for (size_t i = 0; i < nvr; i++) {
+        if (vr[i] != VR_ENDS_SIMULATION) {
+            LOG_ERROR(inst, "fmi2SetBoolean: no Boolean variable has value reference %u", vr[i]);
+            return fail(inst);
+        }
+        inst->ends_simulation = value[i];
+    }
+    return fmi2OK;
 }
 
 fmi2Status fmi2SetString(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
@@ -460,13 +497,25 @@ fmi2Status fmi2DoStep(fmi2Component c, fmi2Real currentCommunicationPoint,
         return fail(inst);
     }
     fmi2Real *r = inst->values;
-    fmi2Real a = (r[VR_FORCE] - r[VR_DAMPING] * r[VR_V] - r[VR_STIFFNESS] * r[VR_X]) / r[VR_MASS];
-    r[VR_V] += h * a;
-    r[VR_X] += h * r[VR_V];
+    /* The step that reaches the end time (to within a billionth of it)
+     * stops there. */
+    int ends = t + h >= r[VR_END_TIME] - 1e-9 * h;
+    fmi2Real step = ends ? r[VR_END_TIME] - t : h;
+    if (step > 0.0) {
+        fmi2Real a =
+            (r[VR_FORCE] - r[VR_DAMPING] * r[VR_V] - r[VR_STIFFNESS] * r[VR_X]) / r[VR_MASS];
+        r[VR_V] += step * a;
+        r[VR_X] += step * r[VR_V];
+    }
     if (!isfinite(r[VR_X]) || !isfinite(r[VR_V])) {
         LOG_ERROR(inst, "fmi2DoStep at t = %g s: the state is not finite (x = %g m, v = %g m/s)",
                   t, r[VR_X], r[VR_V]);
         return fail(inst);
+    }
+    if (ends) {
+        inst->last_successful_time = r[VR_END_TIME];
+        inst->mode = MODE_STEP_FAILED;
+        return fmi2Discard;
     }
     return fmi2OK;
 }
@@ -480,8 +529,15 @@ fmi2Status fmi2GetStatus(fmi2Component c, const fmi2StatusKind s, fmi2Status *va
 }
 
 fmi2Status fmi2GetRealStatus(fmi2Component c, const fmi2StatusKind s, fmi2Real *value) {
-    (void)s, (void)value;
-    return unsupported(c, "fmi2GetRealStatus");
+    Instance *inst = c;
+    if (s != fmi2LastSuccessfulTime) {
+        return unsupported(c, "fmi2GetRealStatus of a kind other than fmi2LastSuccessfulTime");
+    }
+    if (!allowed(inst, "fmi2GetRealStatus", MODE_STEP_FAILED)) {
+        return fail(inst);
+    }
+    *value = inst->last_successful_time;
+    return fmi2OK;
 }
 
 fmi2Status fmi2GetIntegerStatus(fmi2Component c, const fmi2StatusKind s, fmi2Integer *value) {
@@ -490,8 +546,15 @@ fmi2Status fmi2GetIntegerStatus(fmi2Component c, const fmi2StatusKind s, fmi2Int
 }
 
 fmi2Status fmi2GetBooleanStatus(fmi2Component c, const fmi2StatusKind s, fmi2Boolean *value) {
-    (void)s, (void)value;
-    return unsupported(c, "fmi2GetBooleanStatus");
+    Instance *inst = c;
+    if (s != fmi2Terminated) {
+        return unsupported(c, "fmi2GetBooleanStatus of a kind other than fmi2Terminated");
+    }
+    if (!allowed(inst, "fmi2GetBooleanStatus", MODE_STEP_FAILED)) {
+        return fail(inst);
+    }
+    *value = inst->ends_simulation;
+    return fmi2OK;
 }
 
 fmi2Status fmi2GetStringStatus(fmi2Component c, const fmi2StatusKind s, fmi2String *value) {

@@ -14,7 +14,7 @@ Worker → harness, sent once right after start: `R` + UTF-8 JSON `{"python": "3
 
 Harness → worker:
 - `I` (init) + UTF-8 JSON: `{"fmu": "/abs/path/x.fmu", "instance": "settle", "start_time_s": 0.0, "real": [[vr, value], ...], "integer": [[vr, value], ...], "boolean": [[vr, true], ...], "string": [[vr, "s"], ...], "inputs": [vr, ...], "outputs": [vr, ...]}` — parameters/start values by type, then the value references of the Real inputs and Real outputs that each step exchanges, in order. The worker: reads the model description (fmpy.read_model_description), extracts the FMU to a temporary folder (fmpy.extract), constructs fmpy.fmi2.FMU2Slave, instantiate(), setupExperiment(startTime=start_time_s), enterInitializationMode(), sets the start values/parameters with setReal/setInteger/setBoolean/setString, exitInitializationMode(), then gets the outputs. Reply: `V` + n_out f64 (the outputs at the start time), or `E` + message.
-- `S` (step) + f64 t, f64 h, then n_in f64 input values. The worker sets the inputs, calls doStep(t, h), gets the outputs. Reply `V` + n_out f64, or `E` + a message that names the failing call (e.g. `fmi2DoStep at t = 0.25 s returned fmi2Error`) plus any FMU log messages captured since the last step.
+- `S` (step) + f64 t, f64 h, then n_in f64 input values. The worker sets the inputs, calls doStep(t, h), gets the outputs. Reply `V` + n_out f64, or `E` + a message that names the failing call (e.g. `fmi2DoStep at t = 0.25 s returned fmi2Error`) plus any FMU log messages captured since the last step. When doStep returns fmi2Discard and fmi2GetBooleanStatus(fmi2Terminated) says the FMU ended the simulation, the reply is `T` + f64 t_last (fmi2GetRealStatus(fmi2LastSuccessfulTime)) + n_out f64 (the outputs at t_last); a discard without termination is an `E` that says so.
 - `Q` (quit): terminate() and freeInstance() if instantiated, remove the extracted folder, reply `O` (empty body), exit 0. On EOF on stdin: same cleanup, exit 0.
 After an `E` the worker stays alive and answers further frames (the harness will send `Q`).
 
@@ -71,6 +71,7 @@ HEADER_AT = 3  # frames are placed so that the body starts at byte 8 (aligned)
 BODY_AT = HEADER_AT + HEADER.size
 READ_AHEAD = 4096  # bytes read beyond the frame: a small frame takes one read
 STATUS_NAMES = ["fmi2OK", "fmi2Warning", "fmi2Discard", "fmi2Error", "fmi2Fatal", "fmi2Pending"]
+FMI2_DISCARD = 2
 FMI2_ERROR = 3
 FMI2_FATAL = 4
 REQUIREMENTS = Path(__file__).resolve().parent / "requirements.txt"
@@ -186,8 +187,8 @@ def send_error(message: str) -> None:
 class FmuCallError(Exception):
     """An FMI call that returned a status above fmi2Warning."""
 
-    def __init__(self, function: str, status: int, where: str = ""):
-        super().__init__(f"{function}{where} returned {status_name(status)}")
+    def __init__(self, function: str, status: int, where: str = "", then: str = ""):
+        super().__init__(f"{function}{where} returned {status_name(status)}{then}")
 
 
 class Plant:
@@ -323,8 +324,36 @@ class Plant:
             self.worst_status = max(self.worst_status, e.status)
             self.step_body_len = None  # FMI allows no further steps
             self.failure = FmuCallError(e.function, e.status, f" at t = {t:.12g} s")
+            if e.function == "fmi2DoStep" and e.status == FMI2_DISCARD:
+                self._ended(t)
+                return
             raise self.failure from e
         write_all(self.reply_frame)
+
+    def _ended(self, t: float) -> None:
+        """After fmi2DoStep from `t` returned fmi2Discard: reply `T` with the
+        last successful time and the outputs there if the FMU says it
+        terminated, else fail saying it did not."""
+        from fmpy.fmi2 import fmi2Boolean, fmi2LastSuccessfulTime, fmi2Real, fmi2Terminated
+
+        fmu = self.fmu
+        terminated, t_last = fmi2Boolean(0), fmi2Real(0.0)
+        try:
+            fmu.fmi2GetBooleanStatus(fmu.component, fmi2Terminated, ctypes.byref(terminated))
+        except self._fmpy.fmi1.FMICallException as e:
+            raise FmuCallError(
+                "fmi2DoStep", FMI2_DISCARD, f" at t = {t:.12g} s",
+                f", and fmi2GetBooleanStatus(fmi2Terminated) returned {status_name(e.status)}"
+            ) from e
+        if not terminated.value:
+            raise FmuCallError(
+                "fmi2DoStep", FMI2_DISCARD, f" at t = {t:.12g} s",
+                " without terminating (fmi2GetBooleanStatus(fmi2Terminated) is false): "
+                "the step was not taken, and settle does not retry it")
+        self._call(fmu.fmi2GetRealStatus, fmu.component, fmi2LastSuccessfulTime,
+                   ctypes.byref(t_last))
+        self._call(fmu.fmi2GetReal, fmu.component, self.out_vrs, self.n_out, self.out_values)
+        send(b"T", struct.pack("<d", t_last.value) + bytes(self.out_values))
 
     def _step_problem(self, body_length: int) -> str:
         if self.failure is not None:

@@ -33,7 +33,7 @@ pub use sensors::{SensorChannel, Sensors};
 
 use std::sync::{Arc, OnceLock};
 
-use models::plant::Pose;
+use models::plant::{PlantError, Pose};
 use models::port::{Layout, Port, Signals};
 use models::{Controller, Plant, Reference, ReferenceSample};
 
@@ -107,6 +107,15 @@ pub enum Outcome {
         /// Who asked: the signal, or what else stopped it.
         reason: String,
     },
+    /// The plant ended the simulation itself (an FMU that terminated) and
+    /// the run with it, after the tick at `t_s`: a completed run, shorter
+    /// than its duration.
+    Ended {
+        /// Simulation time of the last tick (s).
+        t_s: f64,
+        /// When and how the plant ended it.
+        reason: String,
+    },
 }
 
 impl Outcome {
@@ -114,7 +123,7 @@ impl Outcome {
     /// `interrupted`.
     pub fn status(&self) -> &'static str {
         match self {
-            Outcome::Completed => "completed",
+            Outcome::Completed | Outcome::Ended { .. } => "completed",
             Outcome::Failed { .. } => "failed",
             Outcome::Interrupted { .. } => "interrupted",
         }
@@ -124,9 +133,18 @@ impl Outcome {
     pub fn early_end(&self) -> Option<(f64, &str)> {
         match self {
             Outcome::Completed => None,
-            Outcome::Failed { t_s, reason } | Outcome::Interrupted { t_s, reason } => {
-                Some((*t_s, reason))
-            }
+            Outcome::Failed { t_s, reason }
+            | Outcome::Interrupted { t_s, reason }
+            | Outcome::Ended { t_s, reason } => Some((*t_s, reason)),
+        }
+    }
+
+    /// When and why the run failed or was stopped, if it was: an early end
+    /// that is not the plant's own.
+    pub fn failure(&self) -> Option<(f64, &str)> {
+        match self {
+            Outcome::Completed | Outcome::Ended { .. } => None,
+            Outcome::Failed { .. } | Outcome::Interrupted { .. } => self.early_end(),
         }
     }
 }
@@ -322,6 +340,8 @@ pub fn simulate_until(run: &mut Run, observer: &mut dyn Observer, stop: &Stop) -
     if let Err(e) = run.plant.started() {
         return fail(observer, 0, format!("plant: {e}"));
     }
+    // The plant's own end, once the tick it reached is recorded.
+    let mut ended: Option<String> = None;
     for j in 0..=ticks {
         let t_ns = j * clock.step_ns;
         let t_s = seconds(t_ns);
@@ -382,6 +402,9 @@ pub fn simulate_until(run: &mut Run, observer: &mut dyn Observer, stop: &Stop) -
         if let Err(e) = observer.frame(&frame) {
             return fail(observer, t_ns, format!("recording: {e}"));
         }
+        if let Some(reason) = ended.take() {
+            return end(observer, t_ns, reason);
+        }
         if j == ticks {
             break;
         }
@@ -392,13 +415,46 @@ pub fn simulate_until(run: &mut Run, observer: &mut dyn Observer, stop: &Stop) -
                 reason: reason.to_string(),
             };
         }
-        for _ in 0..clock.plant_substeps {
-            if let Err(e) = run.plant.step(&b.applied, substep_s) {
-                return fail(observer, t_ns + clock.step_ns, format!("plant: {e}"));
+        for k in 1..=clock.plant_substeps {
+            match run.plant.step(&b.applied, substep_s) {
+                Ok(()) => {}
+                Err(PlantError::Ended { t_s: at_s, reason }) => {
+                    let next_ns = t_ns + clock.step_ns;
+                    let at_ns = (at_s * NS_PER_S as f64).round() as u64;
+                    let reason = format!("{reason} at t = {at_s} s");
+                    if k == clock.plant_substeps && at_ns == next_ns {
+                        // The plant reached the next tick: it is recorded, then the run ends.
+                        ended = Some(reason);
+                        break;
+                    }
+                    let reason = match at_ns == t_ns {
+                        true => reason,
+                        false => format!(
+                            "{reason}, inside the step after the last tick recorded (t = {t_s} s)"
+                        ),
+                    };
+                    return end(observer, t_ns, reason);
+                }
+                Err(e) => return fail(observer, t_ns + clock.step_ns, format!("plant: {e}")),
             }
         }
     }
     Outcome::Completed
+}
+
+/// The end of a run the plant ended itself, after the tick at `t_ns`: an
+/// event saying so, and the outcome.
+fn end(observer: &mut dyn Observer, t_ns: u64, reason: String) -> Outcome {
+    // Recorded if the observer still can; the outcome says it either way.
+    let _ = observer.event(
+        t_ns,
+        Level::Info,
+        &format!("run ended by the plant: {reason}"),
+    );
+    Outcome::Ended {
+        t_s: seconds(t_ns),
+        reason,
+    }
 }
 
 /// Whether time `at_s` falls in the tick (t − h, t] (the first tick for

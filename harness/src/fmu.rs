@@ -138,14 +138,28 @@ pub struct Setup {
 /// An initialized FMU that takes communication steps.
 pub trait Backend: Send {
     /// Sets `inputs`, steps from `t_s` by `h_s` and writes the outputs at
-    /// `t_s + h_s` into `outputs`; an error names the failing call.
+    /// the end of the step into `outputs`; an error names the failing call.
     fn step(
         &mut self,
         t_s: f64,
         h_s: f64,
         inputs: &[f64],
         outputs: &mut [f64],
-    ) -> Result<(), String>;
+    ) -> Result<Stepped, String>;
+}
+
+/// Where a communication step ended.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Stepped {
+    /// At `t_s + h_s`, as asked.
+    Done,
+    /// At `t_s`: the FMU ended the simulation itself there (`fmi2DoStep`
+    /// returned `fmi2Discard`, `fmi2Terminated` is true, `t_s` is its
+    /// `fmi2LastSuccessfulTime`), and may not be stepped again.
+    Terminated {
+        /// The last time the FMU reached (s).
+        t_s: f64,
+    },
 }
 
 /// Starts the FMU of `setup` on `backend`, returning it with its outputs

@@ -210,7 +210,7 @@ pub fn rerun(file: &Path, options: &GateOptions) -> Result<Rerun, GateError> {
     if let Outcome::Interrupted { reason, .. } = &report.outcome {
         return Err(stopped(reason));
     }
-    if let Some((t_s, reason)) = report.outcome.early_end() {
+    if let Some((t_s, reason)) = report.outcome.failure() {
         return Err(GateError::RunFailed {
             reason: reason.to_string(),
             name: report.name,

@@ -26,6 +26,15 @@ pub enum PlantError {
     /// error status, …).
     #[error("{0}")]
     Other(String),
+    /// The plant ended the simulation itself at `t_s`, where its outputs
+    /// now are (an FMU that terminated): the end of the run, not a failure.
+    #[error("{reason} at t = {t_s} s")]
+    Ended {
+        /// The last time the plant reached (s).
+        t_s: f64,
+        /// Who ended it, and how.
+        reason: String,
+    },
 }
 
 /// A simulated system with named input and output ports, in SI units.

@@ -27,6 +27,8 @@ pub type fmi2ValueReference = c_uint;
 pub type fmi2Status = c_int;
 /// `fmi2Type`.
 pub type fmi2Type = c_int;
+/// `fmi2StatusKind`: what `fmi2Get*Status` is asked.
+pub type fmi2StatusKind = c_int;
 
 /// `fmi2True`.
 pub const FMI2_TRUE: fmi2Boolean = 1;
@@ -46,6 +48,10 @@ pub const FMI2_FATAL: fmi2Status = 4;
 pub const FMI2_PENDING: fmi2Status = 5;
 /// `fmi2CoSimulation`.
 pub const FMI2_CO_SIMULATION: fmi2Type = 1;
+/// `fmi2LastSuccessfulTime`, an `fmi2StatusKind`.
+pub const FMI2_LAST_SUCCESSFUL_TIME: fmi2StatusKind = 2;
+/// `fmi2Terminated`, an `fmi2StatusKind`.
+pub const FMI2_TERMINATED: fmi2StatusKind = 3;
 
 /// The name of a status, as the standard spells it.
 pub fn status_name(status: fmi2Status) -> &'static str {
@@ -147,6 +153,12 @@ pub type fmi2SetString = unsafe extern "C" fn(
 /// `fmi2DoStepTYPE`.
 pub type fmi2DoStep =
     unsafe extern "C" fn(fmi2Component, fmi2Real, fmi2Real, fmi2Boolean) -> fmi2Status;
+/// `fmi2GetRealStatusTYPE`.
+pub type fmi2GetRealStatus =
+    unsafe extern "C" fn(fmi2Component, fmi2StatusKind, *mut fmi2Real) -> fmi2Status;
+/// `fmi2GetBooleanStatusTYPE`.
+pub type fmi2GetBooleanStatus =
+    unsafe extern "C" fn(fmi2Component, fmi2StatusKind, *mut fmi2Boolean) -> fmi2Status;
 
 /// The 34 functions of an FMI 2.0 co-simulation FMU, every one of which
 /// fmpy's `FMU2Slave` looks up when it loads a binary.

@@ -79,6 +79,10 @@ pub fn run(args: Args) -> CommandOutcome {
                         exit = exit.max(Exit::Interrupted);
                         "INTERRUPTED".to_string()
                     }
+                    Outcome::Ended { t_s, reason } => {
+                        eprintln!("{}: run ended at t = {t_s} s: {reason}", report.name);
+                        "ended".to_string()
+                    }
                 };
                 let named = report.scores.named();
                 if args.json {
@@ -128,15 +132,21 @@ fn run_file(path: &Path, seed: Option<u64>, options: &RunOptions) -> Result<RunR
 /// One run as a JSON object.
 fn report_json(report: &RunReport) -> serde_json::Value {
     let (metrics, _) = scores_json(&report.scores);
-    let failure = report.outcome.early_end().map_or(
-        serde_json::Value::Null,
-        |(t_s, reason)| serde_json::json!({"t_s": t_s, "reason": reason}),
-    );
+    let when = |(t_s, reason): (f64, &str)| serde_json::json!({"t_s": t_s, "reason": reason});
+    let failure = report
+        .outcome
+        .failure()
+        .map_or(serde_json::Value::Null, when);
+    let ended = match &report.outcome {
+        Outcome::Ended { t_s, reason } => when((*t_s, reason)),
+        _ => serde_json::Value::Null,
+    };
     serde_json::json!({
         "scenario": report.name,
         "file": report.path.display().to_string(),
         "outcome": report.outcome.status(),
         "failure": failure,
+        "ended_by_plant": ended,
         "metrics": metrics,
     })
 }

@@ -7,6 +7,8 @@ use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
+use harness::record::Recording;
+
 use crate::{Workdir, assert_exit, python_check, signals, text};
 
 /// The project root.
@@ -270,23 +272,23 @@ fn export(w: &Workdir, scenario: &str, out: &str) -> PathBuf {
 }
 
 /// `tests/python/check_fmu.py`'s JSON: fmpy's validation, then
-/// `simulate_fmu` with constant inputs.
+/// `simulate_fmu` with the constant inputs and parameters of `options`
+/// (`--input NAME=VALUE`, `--start NAME=VALUE`).
 fn fmpy_simulates(
     fmu: &Path,
     steps: u32,
     step_s: f64,
-    inputs: &[&str],
+    options: &[&str],
     outputs: &str,
 ) -> serde_json::Value {
-    let mut command = Command::new(python());
-    command
+    let output = Command::new(python())
         .arg(root().join("tests/python/check_fmu.py"))
         .arg(fmu)
-        .args(["--steps", &steps.to_string(), "--step", &step_s.to_string()]);
-    for input in inputs {
-        command.args(["--input", input]);
-    }
-    let output = command.args(["--outputs", outputs]).output().unwrap();
+        .args(["--steps", &steps.to_string(), "--step", &step_s.to_string()])
+        .args(options)
+        .args(["--outputs", outputs])
+        .output()
+        .unwrap();
     let (out, err) = text(&output);
     assert_eq!(output.status.code(), Some(0), "{out}\n{err}");
     serde_json::from_str(&out).unwrap_or_else(|e| panic!("{e}: {out}"))
@@ -367,7 +369,7 @@ fn fmpy_validates_and_simulates_the_exported_flexible_joint_as_the_physics_says(
     // τ = 1 N·m on the free joint (J = 0.5, I = 2 kg·m², K = 2000 N·m/rad):
     // the two inertias accelerate together, q(t) ≈ τ t² / (2 (J + I)), with
     // a transmission wobble of order τ I /(K (J + I)) ≈ 4e-4 rad.
-    let result = fmpy_simulates(&fmu, 1000, 1e-3, &["tau[0]=1"], "q[0],theta[0]");
+    let result = fmpy_simulates(&fmu, 1000, 1e-3, &["--input", "tau[0]=1"], "q[0],theta[0]");
     let time = result["time"].as_array().unwrap();
     let q = result["q[0]"].as_array().unwrap();
     let (t, q) = (
@@ -399,7 +401,13 @@ fn fmpy_validates_and_simulates_the_exported_rapier_arm() {
     // fmi2DoStep; fmpy steps from k·h to (k + 1)·h, so by their rounded
     // difference).
     let (steps, h, torque) = (400, 2.5e-4, 20.0);
-    let result = fmpy_simulates(&fmu, steps, h, &[&format!("tau[0]={torque}")], "q[0],q[1]");
+    let result = fmpy_simulates(
+        &fmu,
+        steps,
+        h,
+        &["--input", &format!("tau[0]={torque}")],
+        "q[0],q[1]",
+    );
     let path = root().join("scenarios/plants/ur16e_zero_g.toml");
     let spec =
         harness::scenario::parse_plant(&path, &std::fs::read_to_string(&path).unwrap()).unwrap();
@@ -554,6 +562,86 @@ fn a_c_fmu_gives_the_same_run_on_both_backends_and_settles_where_the_physics_say
     assert_bit_for_bit(&native, &fmpy);
     let x = states(&native).pop().unwrap()["q"][0];
     assert!((x - 0.075).abs() < 1e-4, "x = {x}");
+}
+
+/// The C FMU's PD scenario on `backend` with its parameters `start`
+/// (`name = value, …`) added, written to `w` as `BACKEND.toml`.
+fn c_spring_with(w: &Workdir, fmu: &Path, backend: &str, start: &str) -> String {
+    let file = format!("{backend}.toml");
+    let scenario = spring_scenario(fmu, backend, 1.0, "").replace(
+        "damping_ns_per_m = 2.0 }",
+        &format!("damping_ns_per_m = 2.0, {start} }}"),
+    );
+    w.write(&file, &scenario);
+    file
+}
+
+#[test]
+fn an_fmu_that_ends_the_simulation_ends_its_run_there_completed_on_both_backends() {
+    if crate::skip(crate::Needs::Python) {
+        return;
+    }
+    // The FMU ends the simulation at 0.5 s of the 1 s run (fmi2Discard,
+    // fmi2Terminated true, fmi2LastSuccessfulTime 0.5): the run is
+    // completed there, every tick up to it recorded and scored.
+    let w = Workdir::new();
+    let fmu = spring_damper_c(&w);
+    for backend in ["native", "fmpy"] {
+        let file = c_spring_with(&w, &fmu, backend, "end_time_s = 0.5");
+        let out = run(&w, &file, &format!("{backend}.mcap"), 0);
+        let report: serde_json::Value = serde_json::from_str(out.trim()).unwrap();
+        assert_eq!(report["outcome"], "completed", "{report:#}");
+        assert!(report["failure"].is_null(), "{report:#}");
+        let ended = &report["ended_by_plant"];
+        assert_eq!(ended["t_s"], 0.5, "{report:#}");
+        let reason = ended["reason"].as_str().unwrap();
+        assert!(
+            reason.contains("fmi2Terminated") && reason.contains("t = 0.5 s"),
+            "{reason}"
+        );
+        let rms = &report["metrics"]["tracking_error_rms"];
+        assert!(rms.as_f64().is_some_and(|v| v > 0.0), "{report:#}");
+        let recording = w.path().join(format!("{backend}.mcap"));
+        let check = python_check(&recording, false);
+        let outcome = &check["metadata"]["outcome"];
+        assert_eq!(outcome["status"], "completed", "{check:#}");
+        assert_eq!(outcome["t_s"], "0.5", "{check:#}");
+        let (times, _) = Recording::open(&recording)
+            .unwrap()
+            .vectors("/plant/state", "q")
+            .unwrap();
+        assert_eq!(times.len(), 501, "ticks 0 to 0.5 s");
+        assert_eq!(times.last(), Some(&0.5));
+    }
+    assert_bit_for_bit(&w.path().join("native.mcap"), &w.path().join("fmpy.mcap"));
+    // fmpy's own simulate_fmu ends the same FMU at the same time.
+    let result = fmpy_simulates(&fmu, 1000, 1e-3, &["--start", "end_time_s=0.5"], "x");
+    let times = result["time"].as_array().unwrap();
+    assert_eq!(times.len(), 501);
+    assert_eq!(times.last().unwrap().as_f64(), Some(0.5));
+}
+
+#[test]
+fn a_discarded_step_without_termination_fails_the_run_saying_so_on_both_backends() {
+    if crate::skip(crate::Needs::Python) {
+        return;
+    }
+    let w = Workdir::new();
+    let fmu = spring_damper_c(&w);
+    for backend in ["native", "fmpy"] {
+        let start = "end_time_s = 0.5, ends_simulation = false";
+        let file = c_spring_with(&w, &fmu, backend, start);
+        let report = fails_readably(
+            &w,
+            &file,
+            &[
+                "fmi2DoStep at t = 0.499",
+                "returned fmi2Discard without terminating",
+            ],
+        );
+        assert_eq!(report["failure"]["t_s"], 0.5, "{report:#}");
+        std::fs::remove_file(w.path().join("run.mcap")).unwrap();
+    }
 }
 
 #[test]

@@ -2,7 +2,8 @@
 """Independent check of an FMI 2.0 co-simulation FMU with fmpy.
 
 Usage:
-    python check_fmu.py FMU --steps N --step S [--input NAME=VALUE ...] --outputs NAME[,NAME...]
+    python check_fmu.py FMU --steps N --step S [--input NAME=VALUE ...] [--start NAME=VALUE ...]
+                        --outputs NAME[,NAME...]
 
 1. Validates FMU with `fmpy.validation.validate_fmu` (the model description:
    XML schema, variable names, ModelStructure, start values,
@@ -12,12 +13,16 @@ Usage:
 2. Simulates it with `fmpy.simulate_fmu` from t = 0 for N communication steps
    of S seconds (`output_interval=S`, `stop_time=N*S`), each named input held
    at its constant VALUE (`input=` a structured array with "time" and the
-   input names; inputs not named keep their start values), recording the
-   named outputs.
+   input names; inputs not named keep their start values), each `--start`
+   parameter set to its VALUE (`start_values=`; `true`/`false` for a
+   Boolean), recording the named outputs. An FMU that ends the simulation
+   itself (fmi2Discard, then fmi2Terminated) ends the lists at its last
+   successful time, as simulate_fmu records it.
 
 Prints one JSON object to stdout:
     {"time": [t0, ..., tN], "NAME": [...], ...}
-with N + 1 samples per list (the start time included). A value that is not
+with N + 1 samples per list (the start time included; fewer if the FMU
+ended the simulation). A value that is not
 finite is null.
 
 Names are the FMU's variable names, e.g. `tau[0]` or `q[0]`. Exit status: 0
@@ -49,12 +54,15 @@ def parse_args(argv):
     parser.add_argument("--step", type=float, required=True, help="communication step S [s]")
     parser.add_argument("--input", action="append", default=[], metavar="NAME=VALUE",
                         help="hold input NAME at VALUE (repeatable)")
+    parser.add_argument("--start", action="append", default=[], metavar="NAME=VALUE",
+                        help="set parameter NAME to VALUE, a number or true/false (repeatable)")
     parser.add_argument("--outputs", required=True, metavar="NAME[,NAME...]",
                         help="comma-separated variables to record")
     args = parser.parse_args(argv)
     if args.steps < 1 or not args.step > 0:
         parser.error("--steps must be >= 1 and --step > 0")
     args.inputs = [parse_input(parser, item) for item in args.input]
+    args.starts = dict(parse_start(parser, item) for item in args.start)
     args.outputs = [name for name in args.outputs.split(",") if name]
     if not args.outputs:
         parser.error("--outputs names no variable")
@@ -69,6 +77,18 @@ def parse_input(parser, item: str):
         return name, float(value)
     except ValueError:
         parser.error(f"--input {item!r}: expected NAME=VALUE with a number")
+
+
+def parse_start(parser, item: str):
+    name, sep, value = item.rpartition("=")
+    if not sep or not name:
+        parser.error(f"--start {item!r}: expected NAME=VALUE")
+    if value in ("true", "false"):
+        return name, value == "true"
+    try:
+        return name, float(value)
+    except ValueError:
+        parser.error(f"--start {item!r}: expected a number, true or false")
 
 
 def constant_input(inputs, stop_time: float):
@@ -93,6 +113,7 @@ def simulate(args):
         return fmpy.simulate_fmu(
             unzip_dir, fmi_type="CoSimulation", stop_time=stop_time,
             output_interval=args.step, input=constant_input(args.inputs, stop_time),
+            start_values=args.starts,
             output=args.outputs)
     finally:
         shutil.rmtree(unzip_dir, ignore_errors=True)

@@ -7,9 +7,13 @@ use models::reference::{RestToRest, Step};
 
 use super::*;
 
-/// ẋ = u: the plant whose state shows exactly what it was driven with.
+/// ẋ = u: the plant whose state shows exactly what it was driven with;
+/// it ends the simulation itself at `end_s`, as an FMU with a stop time
+/// of its own does.
 struct Integrator {
     x: f64,
+    t_s: f64,
+    end_s: f64,
     inputs: Layout,
     outputs: Layout,
 }
@@ -18,6 +22,8 @@ impl Integrator {
     fn new() -> Self {
         Integrator {
             x: 0.0,
+            t_s: 0.0,
+            end_s: f64::INFINITY,
             inputs: Layout::new(vec![Port::new("tau", "N·m", 1, "")]),
             outputs: Layout::new(vec![Port::new("q", "rad", 1, "")]),
         }
@@ -32,8 +38,16 @@ impl Plant for Integrator {
         &self.outputs
     }
     fn step(&mut self, input: &[f64], dt_s: f64) -> Result<(), PlantError> {
-        self.x += input[0] * dt_s;
-        Ok(())
+        let to_s = (self.t_s + dt_s).min(self.end_s);
+        self.x += input[0] * (to_s - self.t_s);
+        self.t_s = to_s;
+        if to_s < self.end_s - 1e-12 {
+            return Ok(());
+        }
+        Err(PlantError::Ended {
+            t_s: to_s,
+            reason: "the integrator ended the simulation".into(),
+        })
     }
     fn output(&self, out: &mut [f64]) {
         out[0] = self.x;
@@ -108,6 +122,21 @@ fn integrator_run(clock: Clock, max_abs_output: f64) -> Run {
 
 /// Six 1 ms ticks of the integrator run.
 fn run(controller_every: u64, computation_delay: bool, plant_substeps: u32) -> (Outcome, Log) {
+    run_ending(
+        controller_every,
+        computation_delay,
+        plant_substeps,
+        f64::INFINITY,
+    )
+}
+
+/// [`run`], the integrator ending the simulation at `end_s`.
+fn run_ending(
+    controller_every: u64,
+    computation_delay: bool,
+    plant_substeps: u32,
+    end_s: f64,
+) -> (Outcome, Log) {
     let clock = Clock {
         step_ns: 1_000_000,
         duration_ns: 6_000_000,
@@ -115,9 +144,52 @@ fn run(controller_every: u64, computation_delay: bool, plant_substeps: u32) -> (
         controller_every,
         computation_delay,
     };
+    let mut run = integrator_run(clock, 1e9);
+    let mut plant = Integrator::new();
+    plant.end_s = end_s;
+    run.plant = Box::new(plant);
     let mut log = Log::default();
-    let outcome = simulate(&mut integrator_run(clock, 1e9), &mut log);
+    let outcome = simulate(&mut run, &mut log);
     (outcome, log)
+}
+
+#[test]
+fn a_plant_that_ends_the_simulation_at_a_tick_ends_the_run_once_that_tick_is_recorded() {
+    let (outcome, log) = run_ending(1, false, 2, 0.003);
+    let Outcome::Ended { t_s, reason } = &outcome else {
+        panic!("{outcome:?}")
+    };
+    assert_eq!(*t_s, 0.003);
+    assert!(
+        reason.contains("ended the simulation at t = 0.003 s"),
+        "{reason}"
+    );
+    assert_eq!(outcome.status(), "completed");
+    assert_eq!(outcome.failure(), None);
+    assert_eq!(log.t_ns, [0, 1, 2, 3].map(|k| k * 1_000_000));
+    assert_eq!(log.events.last().unwrap().0, 3_000_000);
+    assert!(
+        log.events
+            .last()
+            .unwrap()
+            .1
+            .starts_with("run ended by the plant")
+    );
+}
+
+#[test]
+fn a_plant_that_ends_the_simulation_between_ticks_ends_the_run_at_the_last_tick() {
+    let (outcome, log) = run_ending(1, false, 1, 0.0025);
+    let Outcome::Ended { t_s, reason } = &outcome else {
+        panic!("{outcome:?}")
+    };
+    assert_eq!(*t_s, 0.002);
+    assert!(
+        reason.contains("at t = 0.0025 s")
+            && reason.contains("inside the step after the last tick recorded (t = 0.002 s)"),
+        "{reason}"
+    );
+    assert_eq!(log.t_ns, [0, 1, 2].map(|k| k * 1_000_000));
 }
 
 #[test]

@@ -18,7 +18,7 @@ use libloading::Library;
 
 use super::archive::{Unpacked, unpack};
 use super::fmi2::*;
-use super::{Backend, FmuError, Setup, Value};
+use super::{Backend, FmuError, Setup, Stepped, Value};
 
 /// What the FMU logged since it was last asked.
 #[derive(Debug, Default)]
@@ -73,6 +73,8 @@ struct Api {
     set_boolean: fmi2SetInteger,
     set_string: fmi2SetString,
     do_step: fmi2DoStep,
+    get_real_status: fmi2GetRealStatus,
+    get_boolean_status: fmi2GetBooleanStatus,
 }
 
 /// A running instance of an FMU loaded natively.
@@ -245,16 +247,56 @@ impl Native {
             return Ok(());
         }
         self.worst.set(self.worst.get().max(status));
+        Err(format!(
+            "{function} at t = {t_s} s returned {}{}",
+            status_name(status),
+            self.logged()
+        ))
+    }
+
+    /// What the FMU logged since last asked, as the end of an error.
+    fn logged(&self) -> String {
         let logged = self.log.drain();
-        let logged = if logged.is_empty() {
+        if logged.is_empty() {
             String::new()
         } else {
             format!("; the FMU logged: {logged}")
+        }
+    }
+
+    /// After `fmi2DoStep` from `t_s` returned `fmi2Discard`: if the FMU
+    /// says it terminated (`fmi2Terminated`), its last successful time and
+    /// its outputs there; else the failure, saying that it did not.
+    fn ended(&self, t_s: f64, outputs: &mut [f64]) -> Result<Stepped, String> {
+        self.worst.set(self.worst.get().max(FMI2_DISCARD));
+        let discarded = format!("fmi2DoStep at t = {t_s} s returned fmi2Discard");
+        let mut terminated = FMI2_FALSE;
+        // SAFETY: the instance is live; the value is written through a valid pointer.
+        let status = unsafe {
+            (self.api.get_boolean_status)(self.component, FMI2_TERMINATED, &mut terminated)
         };
-        Err(format!(
-            "{function} at t = {t_s} s returned {}{logged}",
-            status_name(status)
-        ))
+        if status != FMI2_OK && status != FMI2_WARNING {
+            return Err(format!(
+                "{discarded}, and fmi2GetBooleanStatus(fmi2Terminated) returned {}{}",
+                status_name(status),
+                self.logged()
+            ));
+        }
+        if terminated == FMI2_FALSE {
+            return Err(format!(
+                "{discarded} without terminating (fmi2GetBooleanStatus(fmi2Terminated) is \
+                 false): the step was not taken, and settle does not retry it{}",
+                self.logged()
+            ));
+        }
+        let mut last_s = t_s;
+        // SAFETY: as above.
+        let status = unsafe {
+            (self.api.get_real_status)(self.component, FMI2_LAST_SUCCESSFUL_TIME, &mut last_s)
+        };
+        self.check("fmi2GetRealStatus", t_s, status)?;
+        self.get_outputs(last_s, outputs)?;
+        Ok(Stepped::Terminated { t_s: last_s })
     }
 }
 
@@ -265,7 +307,7 @@ impl Backend for Native {
         h_s: f64,
         inputs: &[f64],
         outputs: &mut [f64],
-    ) -> Result<(), String> {
+    ) -> Result<Stepped, String> {
         debug_assert_eq!(inputs.len(), self.inputs.len());
         let (api, c) = (self.api, self.component);
         // SAFETY: buffers match the value references in length.
@@ -273,8 +315,12 @@ impl Backend for Native {
             unsafe { (api.set_real)(c, self.inputs.as_ptr(), self.inputs.len(), inputs.as_ptr()) };
         self.check("fmi2SetReal", t_s, status)?;
         let status = unsafe { (api.do_step)(c, t_s, h_s, FMI2_TRUE) };
+        if status == FMI2_DISCARD {
+            return self.ended(t_s, outputs);
+        }
         self.check("fmi2DoStep", t_s, status)?;
-        self.get_outputs(t_s + h_s, outputs)
+        self.get_outputs(t_s + h_s, outputs)?;
+        Ok(Stepped::Done)
     }
 }
 
@@ -320,6 +366,8 @@ impl Api {
             set_boolean: symbol(library, "fmi2SetBoolean")?,
             set_string: symbol(library, "fmi2SetString")?,
             do_step: symbol(library, "fmi2DoStep")?,
+            get_real_status: symbol(library, "fmi2GetRealStatus")?,
+            get_boolean_status: symbol(library, "fmi2GetBooleanStatus")?,
         })
     }
 }

@@ -18,7 +18,7 @@ use models::plant::PlantError;
 use models::port::{Layout, Port};
 
 use super::mapping::{PortMap, fit};
-use super::{Backend, Setup, export, start};
+use super::{Backend, Setup, Stepped, export, start};
 use crate::scenario::{FmuPlantSpec, Problem};
 
 /// The instance name settle gives its FMUs.
@@ -124,11 +124,23 @@ impl Plant for FmuPlant {
 
     fn step(&mut self, input: &[f64], dt_s: f64) -> Result<(), PlantError> {
         let backend = self.backend.as_mut().map_err(|e| not_started(e))?;
-        backend
+        let stepped = backend
             .step(self.t_s, dt_s, input, &mut self.values)
             .map_err(PlantError::Other)?;
-        self.t_s += dt_s;
-        Ok(())
+        match stepped {
+            Stepped::Done => {
+                self.t_s += dt_s;
+                Ok(())
+            }
+            Stepped::Terminated { t_s } => {
+                self.t_s = t_s;
+                Err(PlantError::Ended {
+                    t_s,
+                    reason: "the FMU ended the simulation (fmi2Discard, then fmi2Terminated)"
+                        .into(),
+                })
+            }
+        }
     }
 
     fn output(&self, out: &mut [f64]) {

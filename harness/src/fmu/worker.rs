@@ -20,7 +20,7 @@ use std::time::Duration;
 use rustix::event::{PollFd, PollFlags, Timespec, poll};
 
 use super::affinity::Pinned;
-use super::{Backend, FmuError, Setup, Value};
+use super::{Backend, FmuError, Setup, Stepped, Value};
 
 /// The worker script, built in: it is written into each worker's scratch
 /// folder, so the binary runs it without a checkout.
@@ -183,11 +183,16 @@ impl Worker {
         doing: &dyn Display,
         out: &mut [f64],
     ) -> Result<(), String> {
-        match self.receive(timeout, doing)? {
+        let tag = self.receive(timeout, doing)?;
+        self.values_of(tag, doing, out)
+    }
+
+    /// The values of the frame received with `tag`, which should be a `V`
+    /// of `out.len()` values, into `out`.
+    fn values_of(&self, tag: u8, doing: &dyn Display, out: &mut [f64]) -> Result<(), String> {
+        match tag {
             b'V' if self.body().len() == 8 * out.len() => {
-                for (x, bytes) in out.iter_mut().zip(self.body().chunks_exact(8)) {
-                    *x = f64::from_le_bytes(bytes.try_into().expect("8 bytes"));
-                }
+                read_doubles(self.body(), out);
                 Ok(())
             }
             b'V' => Err(format!(
@@ -266,7 +271,7 @@ impl Backend for Worker {
         h_s: f64,
         inputs: &[f64],
         outputs: &mut [f64],
-    ) -> Result<(), String> {
+    ) -> Result<Stepped, String> {
         self.begin(b'S');
         for x in [t_s, h_s].iter().chain(inputs) {
             self.frame.extend_from_slice(&x.to_le_bytes());
@@ -274,7 +279,15 @@ impl Backend for Worker {
         self.send()?;
         // Formatted only if the step fails: this is the hot path.
         let doing = format_args!("stepping from t = {t_s} s");
-        self.values(self.step_timeout, &doing, outputs)
+        match self.receive(self.step_timeout, &doing)? {
+            b'T' if self.body().len() == 8 * (1 + outputs.len()) => {
+                let (last, values) = self.body().split_at(8);
+                read_doubles(values, outputs);
+                let t_s = f64::from_le_bytes(last.try_into().expect("8 bytes"));
+                Ok(Stepped::Terminated { t_s })
+            }
+            tag => self.values_of(tag, &doing, outputs).map(|()| Stepped::Done),
+        }
     }
 }
 
@@ -291,6 +304,13 @@ impl Drop for Worker {
         } else {
             self.kill();
         }
+    }
+}
+
+/// The little-endian doubles of `bytes` into `out`.
+fn read_doubles(bytes: &[u8], out: &mut [f64]) {
+    for (x, bytes) in out.iter_mut().zip(bytes.chunks_exact(8)) {
+        *x = f64::from_le_bytes(bytes.try_into().expect("8 bytes"));
     }
 }
 

@@ -377,7 +377,7 @@ impl Sweep {
                 progress();
                 let failure = report
                     .outcome
-                    .early_end()
+                    .failure()
                     .map(|(t_s, reason)| format!("at t = {t_s} s: {reason}"));
                 Ok(CaseResult {
                     case: case.index,
