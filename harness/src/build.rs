@@ -48,7 +48,7 @@ pub struct Built {
 pub fn build(scenario: &Scenario) -> Result<Built, Vec<Problem>> {
     let plant = plant::plant(scenario)?;
     let (reference, plan) = reference::reference(scenario)?;
-    let controller = controller::controller(scenario, plant.outputs(), reference.as_ref())?;
+    let controller = controller::controller(scenario, plant.as_ref(), reference.as_ref())?;
     let sensors = sensors(scenario, plant.outputs());
     let actuators = actuators(scenario, controller.command_layout());
     let run = Run {

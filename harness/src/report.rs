@@ -28,7 +28,6 @@ use crate::gate::sweep::{CaseResult, ShardResults};
 use crate::metrics::SCORES;
 use crate::record::{Recording, topics};
 use crate::runner::rescore;
-use crate::scenario::Target;
 use crate::table::number;
 
 /// At most this many samples after the reference's end go into the spectrum.
@@ -148,10 +147,7 @@ pub fn run_report(recording: &Recording, dir: &Path) -> Result<Written, ReportEr
     };
     let (plan, scores) = rescore(recording).map_err(bad)?;
     let traces = plan.traces_from(recording).map_err(bad)?;
-    let target_name = match &plan.target {
-        Target::Signal(path) => path.clone(),
-        Target::Value(v) => format!("{v}"),
-    };
+    let target_name = plan.target.to_string();
     let t = &traces.t_s;
     let marks = vec![
         (plan.motion_start_s, "start".to_string()),

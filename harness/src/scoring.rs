@@ -37,9 +37,11 @@ impl ScoringPlan {
     /// `signal` (a recorded element); its motion would end at
     /// `unshaped_end_s` without shaping.
     pub fn of(scenario: &Scenario, run: &Run, signal: &SignalPath, unshaped_end_s: f64) -> Self {
-        let target = scenario.score.target.clone().unwrap_or_else(|| {
-            Target::Signal(format!("{}.q[{}]", topics::REFERENCE, signal.index))
-        });
+        let target = match (&scenario.score.target, &scenario.reference) {
+            (Some(target), _) => target.clone(),
+            (None, Some(_)) => Target::Signal(format!("{}.q[{}]", topics::REFERENCE, signal.index)),
+            (None, None) => Target::Final,
+        };
         let effort_ports = run
             .controller
             .command_layout()
@@ -50,7 +52,7 @@ impl ScoringPlan {
             .collect();
         let target_jerk = match &target {
             Target::Signal(path) => SignalPath::parse(path).ok(),
-            Target::Value(_) => None,
+            Target::Value(_) | Target::Final => None,
         }
         .filter(|p| p.topic == topics::REFERENCE && p.port == "q")
         .map(|p| format!("{}.qddd[{}]", topics::REFERENCE, p.index));
@@ -82,6 +84,7 @@ impl ScoringPlan {
         let target = match &self.target {
             Target::Signal(path) => Followed::Signal(SignalPath::parse(path)?),
             Target::Value(v) => Followed::Value(*v),
+            Target::Final => Followed::Final,
         };
         let jerk = self
             .target_jerk
@@ -134,6 +137,7 @@ impl ScoringPlan {
                 target
             }
             Followed::Value(v) => vec![*v; t_s.len()],
+            Followed::Final => final_values(&response),
         };
         let target_jerk = match &jerk_path {
             Some(path) => {
@@ -218,6 +222,12 @@ fn misaligned(recording: &Recording, topic: &str) -> ReadError {
 enum Followed {
     Signal(SignalPath),
     Value(f64),
+    Final,
+}
+
+/// The last sample of `response`, as many times as it has samples.
+fn final_values(response: &[f64]) -> Vec<f64> {
+    vec![response.last().copied().unwrap_or(f64::NAN); response.len()]
 }
 
 /// Collects a plan's traces from the master as the run goes.
@@ -244,8 +254,11 @@ impl TraceCollector {
         }
     }
 
-    /// The traces collected.
-    pub fn into_traces(self) -> Traces {
+    /// The traces collected (a target of the final value known only now).
+    pub fn into_traces(mut self) -> Traces {
+        if let Followed::Final = self.target {
+            self.traces.target = final_values(&self.traces.response);
+        }
         self.traces
     }
 }
@@ -272,6 +285,7 @@ impl Observer for TraceCollector {
         t.target.push(match &self.target {
             Followed::Signal(path) => element(frame, path),
             Followed::Value(v) => *v,
+            Followed::Final => f64::NAN,
         });
         if let Some(jerk) = &self.target_jerk {
             t.target_jerk.push(element(frame, jerk));

@@ -9,6 +9,7 @@ mod backstepping;
 mod computed_torque;
 mod friction;
 mod neuroadaptive;
+mod open_loop;
 mod pd;
 mod rbf;
 #[cfg(test)]
@@ -21,6 +22,7 @@ pub use neuroadaptive::{
     AdaptationGains, DEFAULT_FILTER_RAD_S, Neuroadaptive, NeuroadaptiveState, augmented_state,
     planned_augmented_state,
 };
+pub use open_loop::OpenLoop;
 pub use pd::{GravityCompensation, Pd, PdGains};
 pub use rbf::{RbfError, RbfNetwork};
 pub use training::{Placement, Trained, TrainingError, TrainingOptions, TrainingReport, train};

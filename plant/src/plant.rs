@@ -142,7 +142,9 @@ pub struct FmuPlantSpec {
     /// stopped and the run fails (s).
     #[serde(default = "default_step_timeout_s")]
     pub step_timeout_s: f64,
-    /// Input port → the FMU's Real inputs, one per element.
+    /// Input port → the FMU's Real inputs, one per element (none for an
+    /// FMU that runs open loop).
+    #[serde(default)]
     pub inputs: BTreeMap<String, Vec<String>>,
     /// Output port → the FMU's Real outputs, one per element.
     pub outputs: BTreeMap<String, Vec<String>>,

@@ -24,7 +24,7 @@ pub struct Args {
 pub fn run(args: Args) -> CommandOutcome {
     let file = resolve_scenario(&args.scenario);
     let (scenario, source) = scenario::read(&file).map_err(Refusal::located)?;
-    if scenario.reference.kind != ReferenceKind::Planned {
+    if scenario.reference.as_ref().map(|r| r.kind) != Some(ReferenceKind::Planned) {
         return Err(Refusal::bad_input(format!(
             "{}: the reference is not planned; allowed: [reference] kind = \"planned\" with a [plan] table",
             file.display()

@@ -41,11 +41,7 @@ fn states(file: &Path) -> Vec<BTreeMap<String, Vec<f64>>> {
 fn assert_bit_for_bit(native: &Path, fmu: &Path) {
     let (a, b) = (states(native), states(fmu));
     assert_eq!(a.len(), b.len(), "different numbers of ticks");
-    assert!(
-        b[0].contains_key("q") && b[0].contains_key("theta"),
-        "{:?}",
-        b[0]
-    );
+    assert!(!b[0].is_empty(), "the FMU run records no port");
     for (tick, (y, x)) in b.iter().zip(&a).enumerate() {
         for (port, ys) in y {
             let xs = x.get(port).unwrap_or_else(|| panic!("no port {port}"));
@@ -642,6 +638,149 @@ fn a_discarded_step_without_termination_fails_the_run_saying_so_on_both_backends
         assert_eq!(report["failure"]["t_s"], 0.5, "{report:#}");
         std::fs::remove_file(w.path().join("run.mcap")).unwrap();
     }
+}
+
+/// The C FMU run open loop on `backend` for 3 s: no controller, no
+/// inputs, no reference, released from x0 = 0.1 m.
+fn free_response(fmu: &Path, backend: &str) -> String {
+    format!(
+        r#"
+name = "free"
+duration_s = 3.0
+
+[plant]
+kind = "fmu"
+file = "{}"
+backend = "{backend}"
+outputs = {{ x = ["x"], v = ["v"] }}
+start = {{ x0_m = 0.1 }}
+
+[controller]
+kind = "none"
+
+[score]
+signal = "/plant/state.x[0]"
+"#,
+        fmu.display()
+    )
+}
+
+#[test]
+fn an_fmu_without_inputs_runs_open_loop_and_swings_as_the_physics_says() {
+    if crate::skip(crate::Needs::Python) {
+        return;
+    }
+    // m ẍ + c ẋ + k x = 0, m = 1 kg, c = 2 N·s/m, k = 100 N/m, x(0) = 0.1 m:
+    // x(t) = 0.1 e^{−t} (cos ω_d t + sin(ω_d t)/ω_d), ω_d = √99 rad/s; its
+    // first trough, at π/ω_d, is −0.1 e^{−π/ω_d}. Scored against its own
+    // final value (there is no reference), the peak deviation from the
+    // start is 0.1 (1 + e^{−π/ω_d}).
+    let w = Workdir::new();
+    let fmu = spring_damper_c(&w);
+    let omega_d = 99f64.sqrt();
+    let trough_s = std::f64::consts::PI / omega_d;
+    for backend in ["native", "fmpy"] {
+        w.write(&format!("{backend}.toml"), &free_response(&fmu, backend));
+        let out = run(
+            &w,
+            &format!("{backend}.toml"),
+            &format!("{backend}.mcap"),
+            0,
+        );
+        let report: serde_json::Value = serde_json::from_str(out.trim()).unwrap();
+        let metrics = &report["metrics"];
+        let peak = metrics["peak"].as_f64().unwrap();
+        let expected = 0.1 * (1.0 + (-trough_s).exp());
+        assert!(
+            (peak - expected).abs() < 1e-4,
+            "peak {peak}, analytic {expected}"
+        );
+        let peak_time = metrics["peak_time_s"].as_f64().unwrap();
+        assert!(
+            (peak_time - trough_s).abs() <= 1e-3,
+            "{peak_time} s, analytic {trough_s} s"
+        );
+        assert!(
+            metrics["peak_effort"].is_null(),
+            "no command, no effort: {metrics}"
+        );
+    }
+    assert_bit_for_bit(&w.path().join("native.mcap"), &w.path().join("fmpy.mcap"));
+    // fmpy's simulate_fmu of the same FMU, released from the same point.
+    let result = fmpy_simulates(&fmu, 3000, 1e-3, &["--start", "x0_m=0.1"], "x");
+    let theirs: Vec<f64> = result["x"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|v| v.as_f64().unwrap())
+        .collect();
+    let ours: Vec<f64> = states(&w.path().join("native.mcap"))
+        .iter()
+        .map(|s| s["x"][0])
+        .collect();
+    assert_eq!(ours.len(), theirs.len());
+    let worst = ours
+        .iter()
+        .zip(&theirs)
+        .map(|(a, b)| (a - b).abs())
+        .fold(0.0, f64::max);
+    assert!(
+        worst < 1e-12,
+        "largest difference from simulate_fmu {worst:e} m"
+    );
+}
+
+#[test]
+fn inputs_that_do_not_match_what_the_controller_commands_are_refused_at_plant_inputs() {
+    if crate::skip(crate::Needs::Python) {
+        return;
+    }
+    let w = Workdir::new();
+    let fmu = spring_damper_c(&w);
+    let open_loop = free_response(&fmu, "native");
+    let cases = [
+        // An open loop with an input mapped: nothing would drive it.
+        (
+            open_loop.replace("outputs = {", "inputs = { tau = [\"force\"] }\noutputs = {"),
+            "the controller commands none",
+        ),
+        // PD on an FMU whose inputs are not mapped: nothing would take its torque.
+        (
+            spring_scenario(&fmu, "native", 1.0, "")
+                .replace("inputs = { tau = [\"force\"] }\n", ""),
+            "no inputs, and the controller commands one torque per joint",
+        ),
+    ];
+    for (scenario, message) in cases {
+        w.write("bad.toml", &scenario);
+        let output = w.scenario(&["run", "bad.toml", "--out", "bad.mcap"]);
+        assert_exit(&output, 2);
+        let err = text(&output).1;
+        assert!(
+            err.contains("plant.inputs") && err.contains(message),
+            "{err}"
+        );
+        assert!(!w.path().join("bad.mcap").exists());
+    }
+}
+
+#[test]
+fn only_an_open_loop_runs_without_a_reference() {
+    let w = Workdir::new();
+    let text_of = std::fs::read_to_string(bundled("pd_step_flexible_joint")).unwrap();
+    let start = text_of.find("[reference]").unwrap();
+    let end = start + text_of[start..].find("\n\n").unwrap() + 2;
+    w.write(
+        "bad.toml",
+        &format!("{}{}", &text_of[..start], &text_of[end..]),
+    );
+    let output = w.scenario(&["run", "bad.toml", "--out", "bad.mcap"]);
+    assert_exit(&output, 2);
+    let err = text(&output).1;
+    assert!(
+        err.contains("missing table `[reference]`") && err.contains("kind = \"none\""),
+        "{err}"
+    );
 }
 
 #[test]

@@ -97,12 +97,9 @@ fn the_bundled_plan_scenarios_hold_the_models_examples() {
         assert_eq!(s.plan.as_ref(), Some(&example.task), "{name}: [plan]");
         assert_eq!(arm.robot(), example.robot, "{name}: robot");
         assert_eq!(arm.tool_m, example.tool_m, "{name}: tool");
-        assert_eq!(
-            s.reference.from.as_ref(),
-            Some(&example.from),
-            "{name}: from"
-        );
-        assert_eq!(s.reference.to.as_ref(), Some(&example.to), "{name}: to");
+        let reference = s.reference.unwrap();
+        assert_eq!(reference.from.as_ref(), Some(&example.from), "{name}: from");
+        assert_eq!(reference.to.as_ref(), Some(&example.to), "{name}: to");
     }
 }
 

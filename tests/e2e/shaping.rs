@@ -360,7 +360,7 @@ fn the_bundled_payload_shapers_are_designed_on_the_mode_identify_finds_in_the_un
     for method in shaped {
         let file = scenarios.join(format!("rapier_ur16e_payload_zvd_{method}.toml"));
         let (scenario, _) = harness::scenario::read(&file).unwrap();
-        let shaper = scenario.reference.shaper.unwrap();
+        let shaper = scenario.reference.unwrap().shaper.unwrap();
         assert!(
             (shaper.freq_hz / hz - 1.0).abs() < 0.005,
             "{method}: designed for {} Hz, identified {hz} Hz",

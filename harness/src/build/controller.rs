@@ -4,14 +4,14 @@ use std::sync::Arc;
 
 use models::control::{
     AdaptationGains, Backstepping, BacksteppingGains, ComputedTorque, ComputedTorqueGains,
-    DEFAULT_FILTER_RAD_S, GravityCompensation, Neuroadaptive, Pd, PdGains, RbfNetwork, Stateful,
-    Trained, planned_augmented_state, train,
+    DEFAULT_FILTER_RAD_S, GravityCompensation, Neuroadaptive, OpenLoop, Pd, PdGains, RbfNetwork,
+    Stateful, Trained, planned_augmented_state, train,
 };
 use models::plant::ArmGravity;
 use models::port::Layout;
 use models::reference::ReferenceError;
 use models::robot::Robot;
-use models::{Controller, Reference, ReferenceSample};
+use models::{Controller, Plant, Reference, ReferenceSample};
 
 use super::clock;
 use super::model::required_arm_model;
@@ -22,11 +22,12 @@ use crate::scenario::{
 /// The most samples of the reference the initial training stage takes.
 const MAX_TRAINING_SAMPLES: u64 = 1_000_000;
 
-/// The controller of `scenario` in its initial state, for a plant with
-/// outputs `outputs` following `reference`.
+/// The controller of `scenario` in its initial state, for `plant`
+/// following `reference`: it measures outputs the plant has and commands
+/// the plant's inputs, all of them.
 pub(super) fn controller(
     scenario: &Scenario,
-    outputs: &Layout,
+    plant: &dyn Plant,
     reference: &dyn Reference,
 ) -> Result<Box<dyn Controller>, Vec<Problem>> {
     let joints = scenario.plant.joints();
@@ -91,14 +92,51 @@ pub(super) fn controller(
                 gains,
             )))
         }
+        ControllerSpec::None(_) => Box::new(Stateful::new(OpenLoop::new())),
     };
     measured(
         controller.required_measurements(),
-        outputs,
+        plant.outputs(),
         joints,
         &scenario.plant,
     )?;
+    commanded(controller.command_layout(), plant.inputs())?;
     Ok(controller)
+}
+
+/// The controller's command ports are the plant's inputs, port for port
+/// (names and sizes).
+fn commanded(command: &Layout, inputs: &Layout) -> Result<(), Vec<Problem>> {
+    let shape = |layout: &Layout| -> Vec<(&str, usize)> {
+        layout.ports().iter().map(|p| (p.name, p.len)).collect()
+    };
+    if shape(command) == shape(inputs) {
+        return Ok(());
+    }
+    let names = |layout: &Layout| {
+        let ports: Vec<String> = layout
+            .ports()
+            .iter()
+            .map(|p| format!("{}[{}]", p.name, p.len))
+            .collect();
+        match ports.is_empty() {
+            true => "none".to_string(),
+            false => ports.join(", "),
+        }
+    };
+    let allowed = match command.ports().is_empty() {
+        true => "no inputs: an open loop commands nothing (remove `inputs`)".to_string(),
+        false => format!("the ports the controller commands: {}", names(command)),
+    };
+    Err(vec![Problem::new(
+        "plant.inputs",
+        format!(
+            "the plant's inputs are {}, the controller commands {}",
+            names(inputs),
+            names(command)
+        ),
+        allowed,
+    )])
 }
 
 /// Every port the controller measures is a plant output of one element

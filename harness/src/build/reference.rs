@@ -31,9 +31,15 @@ const REACH_SAMPLES: usize = 200;
 /// A built reference, with its plan when it is planned.
 type BuiltReference = (Box<dyn Reference>, Option<Arc<ArmPlan>>);
 
-/// The reference of `scenario`, with its plan when it is planned.
+/// The reference of `scenario`, with its plan when it is planned; an
+/// open-loop run without a `[reference]` follows none (no joints).
 pub(super) fn reference(scenario: &Scenario) -> Result<BuiltReference, Vec<Problem>> {
-    let spec = &scenario.reference;
+    let Some(spec) = &scenario.reference else {
+        return Ok((
+            Box::new(RestToRest::new(Vec::new(), Vec::new(), 0.0, Step)),
+            None,
+        ));
+    };
     if spec.kind == ReferenceKind::Planned {
         let plan = arm_plan(scenario).map_err(|p| vec![p])?;
         let reference = PlannedReference {
@@ -88,7 +94,9 @@ pub(super) fn reference(scenario: &Scenario) -> Result<BuiltReference, Vec<Probl
 
 /// When the reference of `scenario` would end without shaping (s).
 pub(super) fn unshaped_end_s(scenario: &Scenario, plan: Option<&ArmPlan>) -> f64 {
-    let spec = &scenario.reference;
+    let Some(spec) = &scenario.reference else {
+        return 0.0;
+    };
     match plan {
         Some(plan) => spec.start_s + plan.planned().solution.tf_s,
         None => spec.start_s + profile(spec).duration_s(),
@@ -99,8 +107,12 @@ pub(super) fn unshaped_end_s(scenario: &Scenario, plan: Option<&ArmPlan>) -> f64
 /// ([`required_arm_model`]) from `reference.from` to `reference.to`, not
 /// yet solved.
 pub fn arm_plan(scenario: &Scenario) -> Result<Arc<ArmPlan>, Problem> {
-    let r = &scenario.reference;
-    let (Some(task), Some(from), Some(to)) = (&scenario.plan, &r.from, &r.to) else {
+    let r = scenario.reference.as_ref();
+    let (Some(task), Some(from), Some(to)) = (
+        &scenario.plan,
+        r.and_then(|r| r.from.as_ref()),
+        r.and_then(|r| r.to.as_ref()),
+    ) else {
         return Err(Problem::new(
             "reference",
             "a planned reference needs a [plan], `from` and `to`",

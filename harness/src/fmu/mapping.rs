@@ -99,13 +99,6 @@ pub fn fit(spec: &FmuPlantSpec, fmu: &Path) -> Result<Mapping, Vec<Problem>> {
 /// field (`plant.outputs.q`, `plant.start.mass_kg`, …).
 pub fn map(spec: &FmuPlantSpec, description: &ModelDescription) -> Result<Mapping, Vec<Problem>> {
     let mut problems = Vec::new();
-    if spec.inputs.is_empty() {
-        problems.push(problem(
-            "plant.inputs",
-            "no input port",
-            "`tau = [\"<FMU input>\", …]`, one Real input per joint",
-        ));
-    }
     let mut ports = |section: &str,
                      table: &std::collections::BTreeMap<String, Vec<String>>,
                      want: &[Causality]| {

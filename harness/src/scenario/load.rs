@@ -17,7 +17,8 @@ use settle_plant::{Diagnostic, ScenarioError};
 use toml::de::{DeTable, ValueDeserializer};
 
 use super::spec::{
-    BacksteppingSpec, Common, ComputedTorqueSpec, ControllerSpec, PdSpec, PlantSpec, Scenario,
+    BacksteppingSpec, Common, ComputedTorqueSpec, ControllerSpec, OpenLoopSpec, PdSpec, PlantSpec,
+    Scenario,
 };
 
 impl Kinded for ControllerSpec {
@@ -27,6 +28,7 @@ impl Kinded for ControllerSpec {
         "computed_torque",
         "backstepping",
         "neuroadaptive_backstepping",
+        "none",
     ];
     fn from_kind(kind: &str, table: ValueDeserializer<'_>) -> Result<Self, toml::de::Error> {
         match kind {
@@ -40,6 +42,7 @@ impl Kinded for ControllerSpec {
             "neuroadaptive_backstepping" => {
                 BacksteppingSpec::deserialize(table).map(ControllerSpec::Neuroadaptive)
             }
+            "none" => OpenLoopSpec::deserialize(table).map(ControllerSpec::None),
             _ => unreachable!("kind checked against KINDS"),
         }
     }

@@ -30,8 +30,8 @@ pub struct Scenario {
     pub plant: PlantSpec,
     /// The controller.
     pub controller: ControllerSpec,
-    /// The desired motion.
-    pub reference: ReferenceSpec,
+    /// The desired motion (none for an open-loop run that names none).
+    pub reference: Option<ReferenceSpec>,
     /// Sensor models between plant and controller.
     pub sensors: SensorSpec,
     /// Actuator models between controller and plant.
@@ -62,7 +62,7 @@ pub(super) struct Common {
     pub seed: u64,
     #[serde(default)]
     pub timing: Timing,
-    pub reference: ReferenceSpec,
+    pub reference: Option<ReferenceSpec>,
     #[serde(default)]
     pub sensors: SensorSpec,
     #[serde(default)]
@@ -118,7 +118,15 @@ pub enum ControllerSpec {
     /// Backstepping with RBF auxiliary models (seed eq. 2.7–2.10).
     #[serde(rename = "neuroadaptive_backstepping")]
     Neuroadaptive(BacksteppingSpec),
+    /// No controller: the plant runs open loop (no inputs; `[reference]`
+    /// optional).
+    None(OpenLoopSpec),
 }
+
+/// `[controller] kind = "none"`: nothing to set.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct OpenLoopSpec {}
 
 /// `[controller] kind = "computed_torque"`: the rigid error dynamics
 /// ë + K_d ė + K_p e = 0.
@@ -642,6 +650,11 @@ pub enum Target {
     Signal(String),
     /// A constant value.
     Value(f64),
+    /// The scored signal's own last sample: what a run without a reference
+    /// and without a `target` scores against, so that its scores are of
+    /// the signal alone (settling to where it ends, overshoot beyond it, …).
+    /// Not written in a scenario file; `null` in JSON.
+    Final,
 }
 
 impl std::fmt::Display for Target {
@@ -649,6 +662,7 @@ impl std::fmt::Display for Target {
         match self {
             Target::Signal(path) => f.write_str(path),
             Target::Value(v) => write!(f, "{v}"),
+            Target::Final => f.write_str("its final value"),
         }
     }
 }

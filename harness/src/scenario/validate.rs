@@ -5,8 +5,8 @@
 
 use super::Problem;
 use super::spec::{
-    BacksteppingSpec, ControllerSpec, PerJoint, PlantSpec, ReferenceKind, RobotChanges, Scenario,
-    ShaperKind, ShapingMethod, ShapingSpace,
+    BacksteppingSpec, ControllerSpec, PerJoint, PlantSpec, ReferenceKind, ReferenceSpec,
+    RobotChanges, Scenario, ShaperKind, ShapingMethod, ShapingSpace,
 };
 use crate::metrics;
 
@@ -88,13 +88,31 @@ pub fn check(scenario: &Scenario) -> Vec<Problem> {
     let mut c = Checks::default();
     check_timing(&mut c, scenario);
     check_plant(&mut c, &scenario.plant);
+    check_driven(&mut c, scenario);
     let joints = scenario.plant.joints();
     check_controller(&mut c, &scenario.controller, joints);
     check_model_error(&mut c, scenario, joints);
     check_model(&mut c, scenario, joints);
-    check_reference(&mut c, scenario, joints);
-    check_plan_section(&mut c, scenario);
-    check_shaper(&mut c, scenario);
+    match &scenario.reference {
+        Some(r) => {
+            // An open loop commands no joints: its reference, a target to
+            // score against, has as many as it says.
+            let joints = match scenario.controller {
+                ControllerSpec::None(_) => r.from.as_ref().map_or(joints, Vec::len),
+                _ => joints,
+            };
+            check_reference(&mut c, scenario, r, joints);
+            check_plan_section(&mut c, scenario, r);
+            check_shaper(&mut c, r);
+        }
+        None if !matches!(scenario.controller, ControllerSpec::None(_)) => c.fail(
+            "reference",
+            "missing table `[reference]`",
+            "a [reference] table (kind, from, to, …): only `[controller] kind = \"none\"` runs \
+             without one",
+        ),
+        None => {}
+    }
     check_sensors_and_actuators(&mut c, scenario, joints);
     check_score_settings(&mut c, scenario);
     c.0
@@ -211,6 +229,7 @@ fn check_controller(c: &mut Checks, controller: &ControllerSpec, joints: usize) 
             let adaptive = matches!(controller, ControllerSpec::Neuroadaptive(_));
             check_adaptation(c, b, adaptive, joints);
         }
+        ControllerSpec::None(_) => {}
     }
 }
 
@@ -289,6 +308,23 @@ fn check_adaptation(c: &mut Checks, b: &BacksteppingSpec, adaptive: bool, joints
     }
 }
 
+/// An FMU's inputs, which set its number of joints: some, unless it runs
+/// open loop.
+fn check_driven(c: &mut Checks, s: &Scenario) {
+    let open_loop = matches!(s.controller, ControllerSpec::None(_));
+    if let PlantSpec::Fmu(fmu) = &s.plant
+        && fmu.inputs.is_empty()
+        && !open_loop
+    {
+        c.fail(
+            "plant.inputs",
+            "no inputs, and the controller commands one torque per joint",
+            "`inputs = { tau = [\"<FMU input>\", …] }`, one per joint; or \
+             `[controller] kind = \"none\"` to run the FMU open loop",
+        );
+    }
+}
+
 /// `[model_error]`: an arm plant to apply it to, and values that make one.
 fn check_model_error(c: &mut Checks, s: &Scenario, joints: usize) {
     let Some(error) = &s.model_error else {
@@ -343,8 +379,7 @@ fn check_changes(c: &mut Checks, changes: &RobotChanges, joints: usize) {
 
 /// A `planned` reference: a `[plan]`, joint positions, no
 /// shaper; and `[plan]` only with one.
-fn check_plan_section(c: &mut Checks, s: &Scenario) {
-    let r = &s.reference;
+fn check_plan_section(c: &mut Checks, s: &Scenario, r: &ReferenceSpec) {
     if r.kind != ReferenceKind::Planned {
         if s.plan.is_some() {
             c.fail(
@@ -378,8 +413,7 @@ fn check_plan_section(c: &mut Checks, s: &Scenario) {
     }
 }
 
-fn check_reference(c: &mut Checks, s: &Scenario, joints: usize) {
-    let r = &s.reference;
+fn check_reference(c: &mut Checks, s: &Scenario, r: &ReferenceSpec, joints: usize) {
     match (&r.path, &r.from, &r.to) {
         (Some(path), from, to) => {
             if from.is_some() || to.is_some() {
@@ -494,8 +528,8 @@ fn check_reference(c: &mut Checks, s: &Scenario, joints: usize) {
     }
 }
 
-fn check_shaper(c: &mut Checks, s: &Scenario) {
-    let Some(shaper) = &s.reference.shaper else {
+fn check_shaper(c: &mut Checks, r: &ReferenceSpec) {
+    let Some(shaper) = &r.shaper else {
         return;
     };
     c.positive("reference.shaper.freq_hz", shaper.freq_hz);
@@ -526,7 +560,7 @@ fn check_shaper(c: &mut Checks, s: &Scenario) {
         only(c, setting, present && !is_si, "si");
     }
     if shaper.space == ShapingSpace::Joints {
-        if s.reference.path.is_none() {
+        if r.path.is_none() {
             c.fail(
                 "reference.shaper.space",
                 "joint-space shaping of a joint motion is the default shaping",
