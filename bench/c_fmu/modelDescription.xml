@@ -85,6 +85,16 @@
                     description="Whether the discard at end_time_s says fmi2Terminated">
       <Boolean start="true"/>
     </ScalarVariable>
+    <!-- 10 -->
+    <ScalarVariable name="crossings" valueReference="0" causality="output" variability="discrete"
+                    initial="calculated" description="How many times x has changed sign">
+      <Integer/>
+    </ScalarVariable>
+    <!-- 11 -->
+    <ScalarVariable name="moving_right" valueReference="1" causality="output"
+                    variability="discrete" initial="calculated" description="Whether v > 0">
+      <Boolean/>
+    </ScalarVariable>
   </ModelVariables>
 
   <ModelStructure>
@@ -92,10 +102,14 @@
     <Outputs>
       <Unknown index="2" dependencies=""/>
       <Unknown index="3" dependencies=""/>
+      <Unknown index="10" dependencies=""/>
+      <Unknown index="11" dependencies=""/>
     </Outputs>
     <InitialUnknowns>
       <Unknown index="2" dependencies="7"/>
       <Unknown index="3" dependencies=""/>
+      <Unknown index="10" dependencies=""/>
+      <Unknown index="11" dependencies=""/>
     </InitialUnknowns>
   </ModelStructure>
 </fmiModelDescription>

@@ -3,7 +3,9 @@
  *
  *     m x'' + c x' + k x = force
  *
- * Input `force` (N); outputs `x` (m) and `v` (m/s); parameters `mass_kg`,
+ * Input `force` (N); outputs `x` (m) and `v` (m/s), the Integer
+ * `crossings` (how many times x has changed sign) and the Boolean
+ * `moving_right` (v > 0); parameters `mass_kg`,
  * `stiffness_n_per_m`, `damping_ns_per_m` and the initial position `x0_m`
  * (the mass starts at rest). Each fmi2DoStep(t, h) takes one semi-implicit
  * (symplectic) Euler step of size h with the force held over it:
@@ -24,7 +26,7 @@
  * next to this file; build both into an FMU with bench/build_c_fmu.py.
  *
  * What is supported: co-simulation, any number of instances per process,
- * Real get/set, Boolean set, fmi2Reset, variable communication step
+ * Real get/set, Integer get, Boolean get/set, fmi2Reset, variable communication step
  * sizes, the status queries fmi2LastSuccessfulTime and fmi2Terminated
  * after a discarded step. Every other optional capability (FMU state,
  * directional derivatives, input interpolation, output derivatives,
@@ -57,8 +59,10 @@ enum {
     N_VARIABLES
 };
 
-/* The value reference of the one Boolean variable. */
+/* The value references of the Integer variable and of the Boolean ones. */
+#define VR_CROSSINGS 0
 #define VR_ENDS_SIMULATION 0
+#define VR_MOVING_RIGHT 1
 
 /* The start values, by value reference. */
 static const fmi2Real START[N_VARIABLES] = {
@@ -98,6 +102,7 @@ typedef enum {
 typedef struct {
     fmi2Real values[N_VARIABLES];
     fmi2Boolean ends_simulation;
+    fmi2Integer crossings;
     fmi2Real last_successful_time;
     Mode mode;
     char *name;
@@ -141,6 +146,7 @@ static fmi2Status fail(Instance *inst) {
 static void initial_state(Instance *inst) {
     inst->values[VR_X] = inst->values[VR_X0];
     inst->values[VR_V] = 0.0;
+    inst->crossings = 0;
 }
 
 /* Checks the parameters before the first step; logs what is wrong. */
@@ -377,14 +383,44 @@ fmi2Status fmi2SetReal(fmi2Component c, const fmi2ValueReference vr[], size_t nv
 
 fmi2Status fmi2GetInteger(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
                           fmi2Integer value[]) {
-    (void)value;
-    return no_variables(c, "fmi2GetInteger", vr, nvr);
+    Instance *inst = c;
+    if (!allowed(inst, "fmi2GetInteger",
+                 MODE_INITIALIZATION | MODE_STEP_COMPLETE | MODE_STEP_FAILED | MODE_TERMINATED |
+                     MODE_ERROR)) {
+        return fail(inst);
+    }
+    for (size_t i = 0; i < nvr; i++) {
+        if (vr[i] != VR_CROSSINGS) {
+            LOG_ERROR(inst, "fmi2GetInteger: no Integer variable has value reference %u", vr[i]);
+            return fail(inst);
+        }
+        value[i] = inst->crossings;
+    }
+    return fmi2OK;
 }
 
 fmi2Status fmi2GetBoolean(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
                           fmi2Boolean value[]) {
-    (void)value;
-    return no_variables(c, "fmi2GetBoolean", vr, nvr);
+    Instance *inst = c;
+    if (!allowed(inst, "fmi2GetBoolean",
+                 MODE_INITIALIZATION | MODE_STEP_COMPLETE | MODE_STEP_FAILED | MODE_TERMINATED |
+                     MODE_ERROR)) {
+        return fail(inst);
+    }
+    for (size_t i = 0; i < nvr; i++) {
+        switch (vr[i]) {
+        case VR_ENDS_SIMULATION:
+            value[i] = inst->ends_simulation;
+            break;
+        case VR_MOVING_RIGHT:
+            value[i] = inst->values[VR_V] > 0.0 ? fmi2True : fmi2False;
+            break;
+        default:
+            LOG_ERROR(inst, "fmi2GetBoolean: no Boolean variable has value reference %u", vr[i]);
+            return fail(inst);
+        }
+    }
+    return fmi2OK;
 }
 
 fmi2Status fmi2GetString(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
@@ -502,10 +538,14 @@ fmi2Status fmi2DoStep(fmi2Component c, fmi2Real currentCommunicationPoint,
     int ends = t + h >= r[VR_END_TIME] - 1e-9 * h;
     fmi2Real step = ends ? r[VR_END_TIME] - t : h;
     if (step > 0.0) {
+        fmi2Real before = r[VR_X];
         fmi2Real a =
             (r[VR_FORCE] - r[VR_DAMPING] * r[VR_V] - r[VR_STIFFNESS] * r[VR_X]) / r[VR_MASS];
         r[VR_V] += step * a;
         r[VR_X] += step * r[VR_V];
+        if ((before < 0.0 && r[VR_X] >= 0.0) || (before > 0.0 && r[VR_X] <= 0.0)) {
+            inst->crossings++;
+        }
     }
     if (!isfinite(r[VR_X]) || !isfinite(r[VR_V])) {
         LOG_ERROR(inst, "fmi2DoStep at t = %g s: the state is not finite (x = %g m, v = %g m/s)",

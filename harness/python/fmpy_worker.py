@@ -13,8 +13,8 @@ Frames in both directions: a u32 little-endian payload length, then the payload.
 Worker → harness, sent once right after start: `R` + UTF-8 JSON `{"python": "3.11.7", "fmpy": "0.3.32"}` (ready). If `import fmpy` fails it sends `E` + a message saying fmpy is not installed in <sys.executable> and how to fix it, then exits 1.
 
 Harness → worker:
-- `I` (init) + UTF-8 JSON: `{"fmu": "/abs/path/x.fmu", "instance": "settle", "start_time_s": 0.0, "real": [[vr, value], ...], "integer": [[vr, value], ...], "boolean": [[vr, true], ...], "string": [[vr, "s"], ...], "inputs": [vr, ...], "outputs": [vr, ...]}` — parameters/start values by type, then the value references of the Real inputs and Real outputs that each step exchanges, in order. The worker: reads the model description (fmpy.read_model_description), extracts the FMU to a temporary folder (fmpy.extract), constructs fmpy.fmi2.FMU2Slave, instantiate(), setupExperiment(startTime=start_time_s), enterInitializationMode(), sets the start values/parameters with setReal/setInteger/setBoolean/setString, exitInitializationMode(), then gets the outputs. Reply: `V` + n_out f64 (the outputs at the start time), or `E` + message.
-- `S` (step) + f64 t, f64 h, then n_in f64 input values. The worker sets the inputs, calls doStep(t, h), gets the outputs. Reply `V` + n_out f64, or `E` + a message that names the failing call (e.g. `fmi2DoStep at t = 0.25 s returned fmi2Error`) plus any FMU log messages captured since the last step. When doStep returns fmi2Discard and fmi2GetBooleanStatus(fmi2Terminated) says the FMU ended the simulation, the reply is `T` + f64 t_last (fmi2GetRealStatus(fmi2LastSuccessfulTime)) + n_out f64 (the outputs at t_last); a discard without termination is an `E` that says so.
+- `I` (init) + UTF-8 JSON: `{"fmu": "/abs/path/x.fmu", "instance": "settle", "start_time_s": 0.0, "real": [[vr, value], ...], "integer": [[vr, value], ...], "boolean": [[vr, true], ...], "string": [[vr, "s"], ...], "inputs": [vr, ...], "outputs": [vr, ...], "integer_outputs": [vr, ...], "boolean_outputs": [vr, ...]}` — parameters/start values by type, then the value references of the Real inputs and of the Real, Integer (Enumeration included) and Boolean outputs that each step exchanges, in order (the two last lists may be absent: none). The worker: reads the model description (fmpy.read_model_description), extracts the FMU to a temporary folder (fmpy.extract), constructs fmpy.fmi2.FMU2Slave, instantiate(), setupExperiment(startTime=start_time_s), enterInitializationMode(), sets the start values/parameters with setReal/setInteger/setBoolean/setString, exitInitializationMode(), then gets the outputs. Reply: `V` + n_out f64 (the outputs at the start time), or `E` + message.
+- `S` (step) + f64 t, f64 h, then n_in f64 input values. The worker sets the inputs, calls doStep(t, h), gets the outputs. Reply `V` + n_out f64 (the Real outputs, then the Integer ones, then the Boolean ones as 1.0 or 0.0, each list in its order), or `E` + a message that names the failing call (e.g. `fmi2DoStep at t = 0.25 s returned fmi2Error`) plus any FMU log messages captured since the last step. When doStep returns fmi2Discard and fmi2GetBooleanStatus(fmi2Terminated) says the FMU ended the simulation, the reply is `T` + f64 t_last (fmi2GetRealStatus(fmi2LastSuccessfulTime)) + n_out f64 (the outputs at t_last); a discard without termination is an `E` that says so.
 - `Q` (quit): terminate() and freeInstance() if instantiated, remove the extracted folder, reply `O` (empty body), exit 0. On EOF on stdin: same cleanup, exit 0.
 After an `E` the worker stays alive and answers further frames (the harness will send `Q`).
 
@@ -253,11 +253,16 @@ class Plant:
         md = fmpy.read_model_description(request["fmu"])
         if md.coSimulation is None:
             raise ProtocolError(f"init: {request['fmu']} is not a co-simulation FMU")
-        reals = {v.valueReference for v in md.modelVariables if v.type == "Real"}
-        for kind in ("inputs", "outputs"):
-            for vr in request[kind]:
-                if vr not in reals:
-                    raise ProtocolError(f"init: {kind}: no Real variable has valueReference {vr}")
+        of_type = {
+            "inputs": ("Real",), "outputs": ("Real",),
+            "integer_outputs": ("Integer", "Enumeration"), "boolean_outputs": ("Boolean",),
+        }
+        for kind, types in of_type.items():
+            known = {v.valueReference for v in md.modelVariables if v.type in types}
+            for vr in request.get(kind, []):
+                if vr not in known:
+                    raise ProtocolError(
+                        f"init: {kind}: no {' or '.join(types)} variable has valueReference {vr}")
 
         self.unzip_dir = fmpy.extract(request["fmu"])
         self.fmu = fmpy.fmi2.FMU2Slave(
@@ -273,9 +278,9 @@ class Plant:
             if pairs:
                 self._call(setter, [vr for vr, _ in pairs], [value for _, value in pairs])
         self._call(self.fmu.exitInitializationMode)
-        self._prepare_step(request["inputs"], request["outputs"])
-        self._call(self.fmu.fmi2GetReal, self.fmu.component, self.out_vrs, self.n_out,
-                   self.out_values)
+        self._prepare_step(request["inputs"], request["outputs"],
+                           request.get("integer_outputs", []), request.get("boolean_outputs", []))
+        self._call(self._get_outputs)
         self.step_body_len = 8 * (2 + self.n_in)
         write_all(self.reply_frame)
 
@@ -288,24 +293,48 @@ class Plant:
             self.worst_status = max(self.worst_status, e.status)
             raise FmuCallError(e.function, e.status) from e
 
-    def _prepare_step(self, inputs: list, outputs: list) -> None:
+    def _prepare_step(self, inputs: list, outputs: list, integers: list, booleans: list) -> None:
         """The step's ctypes arrays: t, h and the inputs view the request
-        buffer, the outputs view a preallocated reply frame."""
-        from fmpy.fmi2 import fmi2Real, fmi2ValueReference
+        buffer, the Real outputs view a preallocated reply frame, the
+        Integer and Boolean ones have arrays of their own and are copied
+        into the frame after them."""
+        from fmpy.fmi2 import fmi2Boolean, fmi2Integer, fmi2Real, fmi2ValueReference
 
         buffer = self._channel.buffer
-        self.n_in, self.n_out = len(inputs), len(outputs)
+        self.n_in, self.n_real = len(inputs), len(outputs)
+        self.n_out = self.n_real + len(integers) + len(booleans)
+        self.typed_outputs = [
+            (self.fmu.fmi2GetInteger, (fmi2ValueReference * len(vrs))(*vrs), len(vrs),
+             (fmi2Integer * len(vrs))())
+            for vrs in (integers,) if vrs
+        ] + [
+            (self.fmu.fmi2GetBoolean, (fmi2ValueReference * len(vrs))(*vrs), len(vrs),
+             (fmi2Boolean * len(vrs))())
+            for vrs in (booleans,) if vrs
+        ]
         if BODY_AT + 8 * (2 + self.n_in) > len(buffer):
             raise ProtocolError(f"init: a step frame with {self.n_in} inputs does not fit "
                                 f"the {len(buffer)}-byte frame buffer")
         self.time_and_step = (fmi2Real * 2).from_buffer(buffer, BODY_AT)
         self.in_values = (fmi2Real * self.n_in).from_buffer(buffer, BODY_AT + 16)
         self.in_vrs = (fmi2ValueReference * self.n_in)(*inputs)
-        self.out_vrs = (fmi2ValueReference * self.n_out)(*outputs)
+        self.out_vrs = (fmi2ValueReference * self.n_real)(*outputs)
         self.reply = bytearray(BODY_AT + 8 * self.n_out)
         HEADER.pack_into(self.reply, HEADER_AT, 1 + 8 * self.n_out, ord("V"))
         self.out_values = (fmi2Real * self.n_out).from_buffer(self.reply, BODY_AT)
         self.reply_frame = memoryview(self.reply)[HEADER_AT:]
+
+    def _get_outputs(self) -> None:
+        """Get the outputs into the reply frame: the Real ones straight in,
+        the Integer and Boolean ones through their arrays, as floats."""
+        fmu, out = self.fmu, self.out_values
+        fmu.fmi2GetReal(fmu.component, self.out_vrs, self.n_real, out)
+        k = self.n_real
+        for get, vrs, n, values in self.typed_outputs:
+            get(fmu.component, vrs, n, values)
+            for value in values:
+                out[k] = value
+                k += 1
 
     # --- step -------------------------------------------------------------------
 
@@ -319,7 +348,7 @@ class Plant:
         try:
             fmu.fmi2SetReal(component, self.in_vrs, self.n_in, self.in_values)
             fmu.fmi2DoStep(component, t, self.time_and_step[1], 1)
-            fmu.fmi2GetReal(component, self.out_vrs, self.n_out, self.out_values)
+            self._get_outputs()
         except self._fmpy.fmi1.FMICallException as e:
             self.worst_status = max(self.worst_status, e.status)
             self.step_body_len = None  # FMI allows no further steps
@@ -352,7 +381,7 @@ class Plant:
                 "the step was not taken, and settle does not retry it")
         self._call(fmu.fmi2GetRealStatus, fmu.component, fmi2LastSuccessfulTime,
                    ctypes.byref(t_last))
-        self._call(fmu.fmi2GetReal, fmu.component, self.out_vrs, self.n_out, self.out_values)
+        self._call(self._get_outputs)
         send(b"T", struct.pack("<d", t_last.value) + bytes(self.out_values))
 
     def _step_problem(self, body_length: int) -> str:

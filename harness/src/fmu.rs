@@ -131,8 +131,34 @@ pub struct Setup {
     pub values: Vec<(u32, Value)>,
     /// The Real inputs set before every step, in order.
     pub inputs: Vec<u32>,
-    /// The Real outputs got after every step, in order.
-    pub outputs: Vec<u32>,
+    /// The outputs got after every step.
+    pub outputs: Outputs,
+}
+
+/// The outputs got after every step, by the function that gets them. A
+/// backend writes their values in this order, each as an f64: the Real
+/// ones, then the Integer ones (Enumerations included), then the Boolean
+/// ones (1 or 0).
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct Outputs {
+    /// Got with `fmi2GetReal`.
+    pub real: Vec<u32>,
+    /// Got with `fmi2GetInteger`.
+    pub integer: Vec<u32>,
+    /// Got with `fmi2GetBoolean`.
+    pub boolean: Vec<u32>,
+}
+
+impl Outputs {
+    /// How many values a step gets.
+    pub fn len(&self) -> usize {
+        self.real.len() + self.integer.len() + self.boolean.len()
+    }
+
+    /// Whether a step gets none.
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
 }
 
 /// An initialized FMU that takes communication steps.

@@ -129,6 +129,14 @@ pub type fmi2GetReal = unsafe extern "C" fn(
     usize,
     *mut fmi2Real,
 ) -> fmi2Status;
+/// `fmi2GetIntegerTYPE`, and `fmi2GetBooleanTYPE` (`fmi2Boolean` is an
+/// `int` too).
+pub type fmi2GetInteger = unsafe extern "C" fn(
+    fmi2Component,
+    *const fmi2ValueReference,
+    usize,
+    *mut fmi2Integer,
+) -> fmi2Status;
 /// `fmi2SetRealTYPE`.
 pub type fmi2SetReal = unsafe extern "C" fn(
     fmi2Component,

@@ -6,7 +6,7 @@ use std::path::PathBuf;
 use std::time::{Duration, Instant};
 
 use super::{CommandOutcome, Exit, Refusal, resolve_scenario};
-use harness::fmu::{self, Setup, Value, archive, export};
+use harness::fmu::{self, Outputs, Setup, Value, archive, export};
 use harness::scenario::FmuBackend;
 
 /// Arguments of `scenario fmu`.
@@ -122,7 +122,10 @@ fn bench(args: &BenchArgs) -> Result<(), String> {
         start_time_s: 0.0,
         values: Vec::<(u32, Value)>::new(),
         inputs,
-        outputs,
+        outputs: Outputs {
+            real: outputs,
+            ..Outputs::default()
+        },
     };
     let backend = match args.backend {
         Backend::Fmpy => FmuBackend::Fmpy,

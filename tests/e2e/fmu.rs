@@ -731,6 +731,54 @@ fn an_fmu_without_inputs_runs_open_loop_and_swings_as_the_physics_says() {
 }
 
 #[test]
+fn integer_and_boolean_outputs_are_ports_like_real_ones_on_both_backends() {
+    if crate::skip(crate::Needs::Python) {
+        return;
+    }
+    // The free response x ∝ e^{−t} cos(ω_d t − φ), tan φ = 1/ω_d, crosses
+    // zero at t_k = (π/2 + kπ + φ)/ω_d: 9 times in 3 s (t_8 = 2.87 s, t_9 =
+    // 3.19 s). The FMU's Integer `crossings` counts the sign changes of x,
+    // its Boolean `moving_right` is v > 0: each, recorded, must say so of
+    // the recorded x and v at every tick.
+    let w = Workdir::new();
+    let fmu = spring_damper_c(&w);
+    let omega_d = 99f64.sqrt();
+    let zero = |k: f64| {
+        (std::f64::consts::FRAC_PI_2 + k * std::f64::consts::PI + (1.0 / omega_d).atan()) / omega_d
+    };
+    assert!(zero(8.0) < 3.0 && zero(9.0) > 3.0);
+    let typed = r#"outputs = { x = ["x"], v = ["v"], crossings = ["crossings"], moving_right = ["moving_right"] }"#;
+    for backend in ["native", "fmpy"] {
+        let scenario = free_response(&fmu, backend)
+            .replace(r#"outputs = { x = ["x"], v = ["v"] }"#, typed)
+            .replace("/plant/state.x[0]", "/plant/state.crossings[0]");
+        w.write(&format!("{backend}.toml"), &scenario);
+        let out = run(
+            &w,
+            &format!("{backend}.toml"),
+            &format!("{backend}.mcap"),
+            0,
+        );
+        let report: serde_json::Value = serde_json::from_str(out.trim()).unwrap();
+        // Scored as any signal: it ends at 9 crossings, its peak from 0.
+        assert_eq!(report["metrics"]["peak"], 9.0, "{report:#}");
+        let ticks = states(&w.path().join(format!("{backend}.mcap")));
+        assert_eq!(ticks.len(), 3001);
+        let mut changes = 0.0;
+        for (j, tick) in ticks.iter().enumerate() {
+            if j > 0 && (ticks[j - 1]["x"][0] > 0.0) != (tick["x"][0] > 0.0) {
+                changes += 1.0;
+            }
+            assert_eq!(tick["crossings"][0], changes, "tick {j}: {tick:?}");
+            let moving_right = f64::from(u8::from(tick["v"][0] > 0.0));
+            assert_eq!(tick["moving_right"][0], moving_right, "tick {j}: {tick:?}");
+        }
+        assert_eq!(changes, 9.0);
+    }
+    assert_bit_for_bit(&w.path().join("native.mcap"), &w.path().join("fmpy.mcap"));
+}
+
+#[test]
 fn inputs_that_do_not_match_what_the_controller_commands_are_refused_at_plant_inputs() {
     if crate::skip(crate::Needs::Python) {
         return;

@@ -1,6 +1,7 @@
 //! A scenario's mapping of ports to FMU variables, checked against the
 //! FMU's model description: every name exists, inputs are Real inputs,
-//! outputs are Real outputs, start values fit their variable's type. A name
+//! outputs are Real, Integer, Enumeration or Boolean outputs (or locals),
+//! start values fit their variable's type. A name
 //! that does not exist is reported with the closest names there are.
 
 use super::description::{Causality, ModelDescription, ScalarVariable, Variability, VariableType};
@@ -16,6 +17,8 @@ pub struct PortMap {
     pub port: String,
     /// One value reference per element.
     pub value_references: Vec<u32>,
+    /// The type of each element's variable.
+    pub types: Vec<VariableType>,
     /// The unit of the first variable (empty if none).
     pub unit: String,
 }
@@ -101,7 +104,8 @@ pub fn map(spec: &FmuPlantSpec, description: &ModelDescription) -> Result<Mappin
     let mut problems = Vec::new();
     let mut ports = |section: &str,
                      table: &std::collections::BTreeMap<String, Vec<String>>,
-                     want: &[Causality]| {
+                     want: &[Causality],
+                     types: &[VariableType]| {
         table
             .iter()
             .map(|(port, names)| {
@@ -115,11 +119,12 @@ pub fn map(spec: &FmuPlantSpec, description: &ModelDescription) -> Result<Mappin
                 }
                 let vars: Vec<_> = names
                     .iter()
-                    .filter_map(|name| lookup(description, name, &path, want, &mut problems))
+                    .filter_map(|name| lookup(description, name, &path, want, types, &mut problems))
                     .collect();
                 PortMap {
                     port: port.clone(),
                     value_references: vars.iter().map(|v| v.value_reference).collect(),
+                    types: vars.iter().map(|v| v.kind).collect(),
                     unit: vars
                         .first()
                         .and_then(|v| v.unit.clone())
@@ -128,11 +133,22 @@ pub fn map(spec: &FmuPlantSpec, description: &ModelDescription) -> Result<Mappin
             })
             .collect::<Vec<_>>()
     };
-    let inputs = ports("inputs", &spec.inputs, &[Causality::Input]);
+    let inputs = ports(
+        "inputs",
+        &spec.inputs,
+        &[Causality::Input],
+        &[VariableType::Real],
+    );
     let outputs = ports(
         "outputs",
         &spec.outputs,
         &[Causality::Output, Causality::Local],
+        &[
+            VariableType::Real,
+            VariableType::Integer,
+            VariableType::Enumeration,
+            VariableType::Boolean,
+        ],
     );
     let values = spec
         .start
@@ -150,33 +166,42 @@ pub fn map(spec: &FmuPlantSpec, description: &ModelDescription) -> Result<Mappin
     }
 }
 
-/// The Real variable `name` of one of the causalities `want`.
+/// The variable `name` of one of the causalities `want` and one of the
+/// types `types`.
 fn lookup<'a>(
     description: &'a ModelDescription,
     name: &str,
     path: &str,
     want: &[Causality],
+    types: &[VariableType],
     problems: &mut Vec<Problem>,
 ) -> Option<&'a ScalarVariable> {
-    let wanted = want
-        .iter()
-        .map(ToString::to_string)
-        .collect::<Vec<_>>()
-        .join(" or ");
+    let or = |mut words: Vec<String>| {
+        let last = words.pop().unwrap_or_default();
+        match words.is_empty() {
+            true => last,
+            false => format!("{} or {last}", words.join(", ")),
+        }
+    };
+    let wanted = format!(
+        "a {} {}",
+        or(types.iter().map(ToString::to_string).collect()),
+        or(want.iter().map(ToString::to_string).collect())
+    );
     let Some(var) = description.variable(name) else {
         problems.push(unknown(
             description,
             name,
             path,
-            &format!("a Real {wanted} of the FMU"),
+            &format!("{wanted} of the FMU"),
         ));
         return None;
     };
-    if !want.contains(&var.causality) || var.kind != VariableType::Real {
+    if !want.contains(&var.causality) || !types.contains(&var.kind) {
         problems.push(problem(
             path,
             format!("\"{name}\" is a {} {}", var.kind, var.causality),
-            format!("a Real {wanted}"),
+            wanted,
         ));
         return None;
     }

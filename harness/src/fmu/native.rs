@@ -18,7 +18,7 @@ use libloading::Library;
 
 use super::archive::{Unpacked, unpack};
 use super::fmi2::*;
-use super::{Backend, FmuError, Setup, Stepped, Value};
+use super::{Backend, FmuError, Outputs, Setup, Stepped, Value};
 
 /// What the FMU logged since it was last asked.
 #[derive(Debug, Default)]
@@ -68,6 +68,8 @@ struct Api {
     exit_initialization_mode: fmi2ComponentCall,
     terminate: fmi2ComponentCall,
     get_real: fmi2GetReal,
+    get_integer: fmi2GetInteger,
+    get_boolean: fmi2GetInteger,
     set_real: fmi2SetReal,
     set_integer: fmi2SetInteger,
     set_boolean: fmi2SetInteger,
@@ -82,7 +84,10 @@ pub struct Native {
     api: Api,
     component: fmi2Component,
     inputs: Vec<fmi2ValueReference>,
-    outputs: Vec<fmi2ValueReference>,
+    outputs: Outputs,
+    /// Where `fmi2GetInteger` and `fmi2GetBoolean` write, before their
+    /// values join the outputs as f64.
+    integers: Vec<fmi2Integer>,
     /// The worst status a call returned: after `fmi2Error` the instance
     /// may only be freed (no `fmi2Terminate`), after `fmi2Fatal` not even
     /// that (FMI 2.0 §2.1.3).
@@ -172,6 +177,9 @@ impl Native {
             component,
             inputs: setup.inputs.clone(),
             outputs: setup.outputs.clone(),
+            integers: Vec::with_capacity(
+                setup.outputs.integer.len().max(setup.outputs.boolean.len()),
+            ),
             worst: Cell::new(FMI2_OK),
             _callbacks: callbacks,
             _environment: environment,
@@ -228,17 +236,48 @@ impl Native {
         })
     }
 
-    fn get_outputs(&self, t_s: f64, outputs: &mut [f64]) -> Result<(), String> {
-        // SAFETY: `outputs` has as many elements as value references.
+    /// The outputs at `t_s`, in [`Outputs`]' order.
+    fn get_outputs(&mut self, t_s: f64, outputs: &mut [f64]) -> Result<(), String> {
+        let Outputs {
+            real,
+            integer,
+            boolean,
+        } = &self.outputs;
+        let (reals, rest) = outputs.split_at_mut(real.len());
+        let (integers, booleans) = rest.split_at_mut(integer.len());
+        // SAFETY: `reals` has as many elements as value references.
         let status = unsafe {
             (self.api.get_real)(
                 self.component,
-                self.outputs.as_ptr(),
-                self.outputs.len(),
-                outputs.as_mut_ptr(),
+                real.as_ptr(),
+                real.len(),
+                reals.as_mut_ptr(),
             )
         };
-        self.check("fmi2GetReal", t_s, status)
+        self.check("fmi2GetReal", t_s, status)?;
+        for (function, get, vrs, out) in [
+            ("fmi2GetInteger", self.api.get_integer, integer, integers),
+            ("fmi2GetBoolean", self.api.get_boolean, boolean, booleans),
+        ] {
+            if vrs.is_empty() {
+                continue;
+            }
+            self.integers.resize(vrs.len(), 0);
+            // SAFETY: the buffer has as many elements as value references.
+            let status = unsafe {
+                get(
+                    self.component,
+                    vrs.as_ptr(),
+                    vrs.len(),
+                    self.integers.as_mut_ptr(),
+                )
+            };
+            self.check(function, t_s, status)?;
+            for (x, i) in out.iter_mut().zip(&self.integers) {
+                *x = f64::from(*i);
+            }
+        }
+        Ok(())
     }
 
     /// Fails unless `status` is `fmi2OK` or `fmi2Warning`.
@@ -267,7 +306,7 @@ impl Native {
     /// After `fmi2DoStep` from `t_s` returned `fmi2Discard`: if the FMU
     /// says it terminated (`fmi2Terminated`), its last successful time and
     /// its outputs there; else the failure, saying that it did not.
-    fn ended(&self, t_s: f64, outputs: &mut [f64]) -> Result<Stepped, String> {
+    fn ended(&mut self, t_s: f64, outputs: &mut [f64]) -> Result<Stepped, String> {
         self.worst.set(self.worst.get().max(FMI2_DISCARD));
         let discarded = format!("fmi2DoStep at t = {t_s} s returned fmi2Discard");
         let mut terminated = FMI2_FALSE;
@@ -361,6 +400,8 @@ impl Api {
             exit_initialization_mode: symbol(library, "fmi2ExitInitializationMode")?,
             terminate: symbol(library, "fmi2Terminate")?,
             get_real: symbol(library, "fmi2GetReal")?,
+            get_integer: symbol(library, "fmi2GetInteger")?,
+            get_boolean: symbol(library, "fmi2GetBoolean")?,
             set_real: symbol(library, "fmi2SetReal")?,
             set_integer: symbol(library, "fmi2SetInteger")?,
             set_boolean: symbol(library, "fmi2SetBoolean")?,

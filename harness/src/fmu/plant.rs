@@ -17,8 +17,9 @@ use models::Plant;
 use models::plant::PlantError;
 use models::port::{Layout, Port};
 
+use super::description::VariableType;
 use super::mapping::{PortMap, fit};
-use super::{Backend, Setup, Stepped, export, start};
+use super::{Backend, Outputs, Setup, Stepped, export, start};
 use crate::scenario::{FmuPlantSpec, Problem};
 
 /// The instance name settle gives its FMUs.
@@ -29,7 +30,10 @@ pub struct FmuPlant {
     inputs: Layout,
     outputs: Layout,
     backend: Result<Box<dyn Backend>, String>,
+    /// The outputs as the backend writes them ([`Outputs`]' order).
     values: Vec<f64>,
+    /// Where each of `values` goes in the ports' order.
+    order: Vec<usize>,
     t_s: f64,
     // Holds settle's own export of a plant for as long as the run.
     _exported: Option<tempfile::TempDir>,
@@ -47,13 +51,18 @@ impl FmuPlant {
         let (fmu, exported) = fmu_file(spec).map_err(|p| vec![p])?;
         let mapping = fit(spec, &fmu)?;
         let outputs = layout(&mapping.outputs, "FMU output");
+        let (typed, order) = typed_outputs(&mapping.outputs);
         let setup = Setup {
             fmu,
             instance: INSTANCE.to_string(),
             start_time_s: 0.0,
             values: mapping.values.clone(),
-            inputs: flat(&mapping.inputs),
-            outputs: flat(&mapping.outputs),
+            inputs: mapping
+                .inputs
+                .iter()
+                .flat_map(|m| m.value_references.iter().copied())
+                .collect(),
+            outputs: typed,
         };
         let timeout = Duration::from_secs_f64(spec.step_timeout_s);
         let (backend, values) = match start(spec.backend, &setup, spec.python.as_deref(), timeout) {
@@ -65,6 +74,7 @@ impl FmuPlant {
             outputs,
             backend,
             values,
+            order,
             t_s: 0.0,
             _exported: exported,
         })
@@ -144,7 +154,9 @@ impl Plant for FmuPlant {
     }
 
     fn output(&self, out: &mut [f64]) {
-        out.copy_from_slice(&self.values);
+        for (value, &k) in self.values.iter().zip(&self.order) {
+            out[k] = *value;
+        }
     }
 }
 
@@ -169,11 +181,38 @@ fn layout(maps: &[PortMap], description: &'static str) -> Layout {
     )
 }
 
-/// All value references of `maps`, in port order.
-fn flat(maps: &[PortMap]) -> Vec<u32> {
-    maps.iter()
-        .flat_map(|m| m.value_references.iter().copied())
-        .collect()
+/// The output variables of `maps` by the function that gets them, and
+/// for each value a backend writes ([`Outputs`]' order) its place in the
+/// ports' order.
+fn typed_outputs(maps: &[PortMap]) -> (Outputs, Vec<usize>) {
+    let elements: Vec<(u32, VariableType)> = maps
+        .iter()
+        .flat_map(|m| {
+            m.value_references
+                .iter()
+                .copied()
+                .zip(m.types.iter().copied())
+        })
+        .collect();
+    let mut order = Vec::with_capacity(elements.len());
+    let mut of = |types: &[VariableType]| -> Vec<u32> {
+        let picked = elements
+            .iter()
+            .enumerate()
+            .filter(|(_, (_, t))| types.contains(t));
+        picked
+            .map(|(k, (vr, _))| {
+                order.push(k);
+                *vr
+            })
+            .collect()
+    };
+    let outputs = Outputs {
+        real: of(&[VariableType::Real]),
+        integer: of(&[VariableType::Integer, VariableType::Enumeration]),
+        boolean: of(&[VariableType::Boolean]),
+    };
+    (outputs, order)
 }
 
 /// `name` as a `&'static str` (ports are named by static strings): each

@@ -332,6 +332,8 @@ fn init_message(setup: &Setup) -> serde_json::Value {
         "boolean": of_type(|v| if let Value::Boolean(b) = v { Some((*b).into()) } else { None }),
         "string": of_type(|v| if let Value::String(s) = v { Some(s.clone().into()) } else { None }),
         "inputs": setup.inputs,
-        "outputs": setup.outputs,
+        "outputs": setup.outputs.real,
+        "integer_outputs": setup.outputs.integer,
+        "boolean_outputs": setup.outputs.boolean,
     })
 }
