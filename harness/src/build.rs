@@ -90,7 +90,20 @@ fn scoring(
         _ => Ok(None),
     };
     match (signal, target) {
-        (Ok(signal), Ok(_)) => Ok(ScoringPlan::of(scenario, run, &signal, unshaped_end_s)),
+        (Ok(signal), Ok(_)) => {
+            let unit = topics
+                .iter()
+                .find(|(topic, _)| *topic == signal.topic)
+                .and_then(|(_, layout)| layout.port(&signal.port))
+                .map_or("", |port| port.unit);
+            Ok(ScoringPlan::of(
+                scenario,
+                run,
+                &signal,
+                unit,
+                unshaped_end_s,
+            ))
+        }
         (s, t) => Err([s.err(), t.err()].into_iter().flatten().collect()),
     }
 }

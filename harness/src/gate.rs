@@ -40,6 +40,7 @@
 
 mod baseline;
 mod compare;
+pub mod html;
 mod json;
 pub mod merge;
 pub mod report;

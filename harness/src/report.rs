@@ -139,6 +139,15 @@ pub fn write(input: &Input, dir: &Path) -> Result<Written, ReportError> {
     }
 }
 
+/// An axis label: `label (unit)`, or `label` alone for a signal without a
+/// known unit.
+pub fn in_unit(label: &str, unit: Option<&str>) -> String {
+    match unit {
+        Some(unit) if !unit.is_empty() => format!("{label} ({unit})"),
+        _ => label.to_string(),
+    }
+}
+
 /// Writes the report of a recorded run into `dir`.
 pub fn run_report(recording: &Recording, dir: &Path) -> Result<Written, ReportError> {
     let bad = |e: crate::record::ReadError| ReportError::Input {
@@ -155,19 +164,24 @@ pub fn run_report(recording: &Recording, dir: &Path) -> Result<Written, ReportEr
     ];
 
     let mut plots: Vec<(String, Plot, String)> = Vec::new();
-    let mut response = Plot::new("Reference and response", "time (s)", &plan.signal)
-        .with(
-            &target_name,
-            decimate(t),
-            decimate(&traces.target),
-            Style::Line,
-        )
-        .with(
-            &plan.signal,
-            decimate(t),
-            decimate(&traces.response),
-            Style::Line,
-        );
+    let unit = plan.signal_unit.as_deref();
+    let mut response = Plot::new(
+        "Reference and response",
+        "time (s)",
+        &in_unit(&plan.signal, unit),
+    )
+    .with(
+        &target_name,
+        decimate(t),
+        decimate(&traces.target),
+        Style::Line,
+    )
+    .with(
+        &plan.signal,
+        decimate(t),
+        decimate(&traces.response),
+        Style::Line,
+    );
     response.marks = marks.clone();
     plots.push((
         "response.svg".to_string(),
@@ -181,7 +195,8 @@ pub fn run_report(recording: &Recording, dir: &Path) -> Result<Written, ReportEr
         .zip(&traces.target)
         .map(|(y, r)| y - r)
         .collect();
-    let mut tracking = Plot::new("Tracking error", "time (s)", "response − target").with(
+    let error_axis = in_unit("response − target", unit);
+    let mut tracking = Plot::new("Tracking error", "time (s)", &error_axis).with(
         "error",
         decimate(t),
         decimate(&error),
@@ -278,7 +293,7 @@ pub fn run_report(recording: &Recording, dir: &Path) -> Result<Written, ReportEr
             "<tr><td>{}</td><td class=\"n\">{}</td><td>{}</td><td>{}</td></tr>",
             escape(score.name),
             number(value),
-            escape(score.unit),
+            escape(&score.unit_for(plan.signal_unit.as_deref())),
             escape(score.meaning)
         );
     }

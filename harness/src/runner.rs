@@ -7,7 +7,8 @@ use crate::build::{Built, build, plan_summary};
 use crate::cosim::{Observer, Outcome, Stop, simulate_until};
 use crate::metrics::{Scores, score};
 use crate::record::{
-    BackgroundRecorder, ReadError, RecordError, Recording, RunInfo, create_file, next_run_path,
+    BackgroundRecorder, ReadError, RecordError, Recording, RunInfo, SignalPath, create_file,
+    next_run_path,
 };
 use crate::scenario::{self, Scenario, ScenarioError};
 use crate::scoring::{ScoringPlan, TraceCollector};
@@ -109,7 +110,7 @@ pub fn run_scenario(
 /// Scores a recorded run from the file alone.
 pub fn rescore(recording: &Recording) -> Result<(ScoringPlan, Scores), ReadError> {
     let meta = recording.metadata("scenario")?;
-    let plan: ScoringPlan = meta
+    let mut plan: ScoringPlan = meta
         .get(SCORING_KEY)
         .and_then(|text| serde_json::from_str(text).ok())
         .ok_or_else(|| ReadError::Content {
@@ -120,6 +121,11 @@ pub fn rescore(recording: &Recording) -> Result<(ScoringPlan, Scores), ReadError
         path: recording.path().to_path_buf(),
         message: format!("the `scenario` metadata's `{SCORING_KEY}`: {e}"),
     })?;
+    let signal = SignalPath::parse(&plan.signal).map_err(|message| ReadError::Content {
+        path: recording.path().to_path_buf(),
+        message,
+    })?;
+    plan.signal_unit = recording.unit(&signal)?;
     let traces = plan.traces_from(recording)?;
     let scores = score(&traces, &plan.spec());
     Ok((plan, scores))

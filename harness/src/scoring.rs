@@ -30,13 +30,25 @@ pub struct ScoringPlan {
     pub unshaped_end_s: f64,
     /// The target's jerk, when the target is a reference position.
     pub target_jerk: Option<String>,
+    /// The scored signal's unit, from its port: known when the run is
+    /// built, and read back from the channel's metadata when a recording
+    /// is rescored (so not recorded here); `None` where the recording does
+    /// not say.
+    #[serde(skip)]
+    pub signal_unit: Option<String>,
 }
 
 impl ScoringPlan {
     /// The plan of `scenario`, whose components are `run`, scoring
-    /// `signal` (a recorded element); its motion would end at
-    /// `unshaped_end_s` without shaping.
-    pub fn of(scenario: &Scenario, run: &Run, signal: &SignalPath, unshaped_end_s: f64) -> Self {
+    /// `signal` (a recorded element, in `signal_unit`); its motion would
+    /// end at `unshaped_end_s` without shaping.
+    pub fn of(
+        scenario: &Scenario,
+        run: &Run,
+        signal: &SignalPath,
+        signal_unit: &str,
+        unshaped_end_s: f64,
+    ) -> Self {
         let target = match (&scenario.score.target, &scenario.reference) {
             (Some(target), _) => target.clone(),
             (None, Some(_)) => Target::Signal(format!("{}.q[{}]", topics::REFERENCE, signal.index)),
@@ -65,6 +77,7 @@ impl ScoringPlan {
             motion_end_s: run.reference.end_s(),
             settling_band: scenario.score.settling_band,
             unshaped_end_s,
+            signal_unit: Some(signal_unit.to_string()),
         }
     }
 
@@ -179,7 +192,7 @@ impl ScoringPlan {
     /// ([`crate::record::schema::metrics`]): the scores that are defined
     /// (finite), and every score's unit.
     pub fn message(&self, scores: &Scores, outcome: &Outcome) -> Value {
-        let (_, units) = scores_json(scores);
+        let (_, units) = scores_json(scores, self.signal_unit.as_deref());
         let metrics = scores
             .named()
             .into_iter()
@@ -197,9 +210,10 @@ impl ScoringPlan {
 }
 
 /// The scores as JSON objects: name → value (`null` where not defined),
-/// and name → unit.
-pub fn scores_json(scores: &Scores) -> (Value, Value) {
-    let named = scores.named();
+/// and name → unit, for a scored signal in `signal_unit`
+/// ([`crate::metrics::Score::unit_for`]).
+pub fn scores_json(scores: &Scores, signal_unit: Option<&str>) -> (Value, Value) {
+    let named = scores.named_in(signal_unit);
     let values = named
         .iter()
         .map(|(n, v, _)| (n.to_string(), json!(v)))

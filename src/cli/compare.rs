@@ -1,4 +1,4 @@
-//! `scenario compare A.mcap B.mcap [--json]`: judge run B against run A as
+//! `scenario compare A.mcap B.mcap [--json] [--report DIR]`: judge run B against run A as
 //! the gate judges a run against its baseline, with the tolerances of B's
 //! recorded scenario.
 //!
@@ -11,7 +11,7 @@
 use std::path::PathBuf;
 
 use super::{CommandOutcome, Exit, Refusal, warn_if_cut};
-use harness::gate::{Recorded, Verdict, compare, report};
+use harness::gate::{Recorded, Verdict, compare, html, report};
 
 /// Arguments of `scenario compare`.
 #[derive(Debug, clap::Args)]
@@ -24,6 +24,10 @@ pub struct Args {
     /// "verdict", "regressions", "scores": […], "trace": {…}, "notes"}`.
     #[arg(long)]
     json: bool,
+    /// Also write DIR/index.html: the two runs' traces overlaid, their
+    /// difference and the scores' verdicts, on a self-contained page.
+    #[arg(long, value_name = "DIR")]
+    report: Option<PathBuf>,
 }
 
 /// Compares the two recordings and prints the table.
@@ -38,6 +42,16 @@ pub fn run(args: Args) -> CommandOutcome {
         println!("{}", report::comparison_json(&comparison));
     } else {
         print!("{}", report::text(&comparison));
+    }
+    if let Some(dir) = &args.report {
+        let section = html::Section {
+            name: &comparison.scenario,
+            result: Ok(&comparison),
+            changed_file: None,
+        };
+        let page = html::write(&[section], dir)
+            .map_err(|e| Refusal::bad_input(format!("{}: {e}", dir.display())))?;
+        eprintln!("wrote {}", page.display());
     }
     Ok(match comparison.verdict() {
         Verdict::Regressed => Exit::RunFailed,

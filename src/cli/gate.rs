@@ -1,4 +1,4 @@
-//! `scenario gate [SCENARIO...] [--junit FILE] [--markdown FILE] [--json]`:
+//! `scenario gate [SCENARIO...] [--junit FILE] [--markdown FILE] [--report DIR] [--json]`:
 //! rerun the gated scenarios and judge them against their baselines.
 //!
 //! | exit code | meaning |
@@ -11,7 +11,7 @@ use std::path::{Path, PathBuf};
 
 use super::interrupt::on_signals;
 use super::{CommandOutcome, Exit, Refusal, SCENARIOS_DIR, scenario_files};
-use harness::gate::{self, Checked, GateError, GateOptions, report};
+use harness::gate::{self, Checked, GateError, GateOptions, html, report};
 
 /// Which scenarios, and where runs and baselines go: shared by `gate` and
 /// `bless`.
@@ -61,6 +61,11 @@ pub struct Args {
     /// Also write the tables as Markdown (for a CI job summary).
     #[arg(long, value_name = "FILE")]
     markdown: Option<PathBuf>,
+    /// Also write DIR/index.html: a self-contained page with a section per
+    /// scenario, regressions first, each with the baseline's and the run's
+    /// traces overlaid, their difference and the scores' verdicts.
+    #[arg(long, value_name = "DIR")]
+    report: Option<PathBuf>,
     /// Print one JSON object instead of the tables: `{"verdict", "summary",
     /// "scenarios": [{"scenario", "verdict", "scores": […], "trace": {…}, …}]}`.
     #[arg(long)]
@@ -95,6 +100,16 @@ pub fn run(args: Args) -> CommandOutcome {
         if let Err(e) = write(path, &text) {
             eprintln!("error: {}: {e}", path.display());
             exit = Exit::BadInput;
+        }
+    }
+    if let Some(dir) = &args.report {
+        let sections: Vec<html::Section> = checked.iter().map(html::Section::of).collect();
+        match html::write(&sections, dir) {
+            Ok(page) => eprintln!("wrote {}", page.display()),
+            Err(e) => {
+                eprintln!("error: {}: {e}", dir.display());
+                exit = Exit::BadInput;
+            }
         }
     }
     Ok(exit)

@@ -22,9 +22,10 @@ pub fn run(args: Args) -> CommandOutcome {
     let (plan, scores) = open_recording(&args.run)
         .and_then(|recording| rescore(&recording))
         .map_err(Refusal::bad_input)?;
-    let named = scores.named();
+    let unit = plan.signal_unit.as_deref();
+    let named = scores.named_in(unit);
     if args.json {
-        let (metrics, units) = scores_json(&scores);
+        let (metrics, units) = scores_json(&scores, unit);
         let out = serde_json::json!({
             "file": args.run.display().to_string(),
             "signal": plan.signal,
@@ -42,7 +43,7 @@ pub fn run(args: Args) -> CommandOutcome {
         );
         let mut table = Table::new(&["score", "value", "unit"]);
         for (name, value, unit) in named {
-            table.row(vec![name.to_string(), number(value), unit.to_string()]);
+            table.row(vec![name.to_string(), number(value), unit]);
         }
         print!("{}", table.render());
     }

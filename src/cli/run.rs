@@ -131,7 +131,7 @@ fn run_file(path: &Path, seed: Option<u64>, options: &RunOptions) -> Result<RunR
 
 /// One run as a JSON object.
 fn report_json(report: &RunReport) -> serde_json::Value {
-    let (metrics, _) = scores_json(&report.scores);
+    let (metrics, _) = scores_json(&report.scores, None);
     let when = |(t_s, reason): (f64, &str)| serde_json::json!({"t_s": t_s, "reason": reason});
     let failure = report
         .outcome

@@ -428,3 +428,124 @@ fn sigint_stops_a_sweep_with_its_recordings_finished_and_no_results() {
         );
     }
 }
+
+/// The `points` of every `<polyline>` of the `<svg>` elements in `html`,
+/// per element: each polyline's (x, y) pairs.
+fn inline_polylines(html: &str) -> Vec<Vec<Vec<(f64, f64)>>> {
+    html.split("<svg ")
+        .skip(1)
+        .map(|svg| {
+            let svg = &svg[..svg.find("</svg>").unwrap()];
+            svg.split("<polyline ")
+                .skip(1)
+                .map(|line| {
+                    let start = line.find("points=\"").unwrap() + "points=\"".len();
+                    let points = &line[start..start + line[start..].find('"').unwrap()];
+                    points
+                        .split_whitespace()
+                        .map(|p| {
+                            let (x, y) = p.split_once(',').unwrap();
+                            (x.parse().unwrap(), y.parse().unwrap())
+                        })
+                        .collect()
+                })
+                .collect()
+        })
+        .collect()
+}
+
+#[test]
+fn the_gate_report_shows_a_regression_first_with_both_traces_and_the_failing_score() {
+    let w = workdir(&[("a", 300.0), ("g", 300.0)]);
+    assert_exit(&w.scenario(&["bless"]), 0);
+    w.write("scenarios/g.toml", &scenario("g", 250.0));
+    let gate = w.scenario(&["gate", "--report", "report"]);
+    assert_exit(&gate, 1);
+    let html = std::fs::read_to_string(w.path().join("report/index.html")).unwrap();
+    // Self-contained: no script, nothing loaded.
+    assert!(!html.contains("<script") && !html.contains("src=\"http"));
+    // The regression first, then the pass.
+    let (g, a) = (
+        html.find("<h2>g: REGRESSED</h2>").unwrap(),
+        html.find("<h2>a: pass</h2>").unwrap(),
+    );
+    assert!(g < a);
+    let section = &html[g..a];
+    // Its overlay holds the baseline's kept samples and every sample of
+    // the run, in time order; its difference one line over the baseline's times.
+    let baseline: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(w.path().join("logs/baselines/g.json")).unwrap(),
+    )
+    .unwrap();
+    let kept = baseline["trace"]["points"].as_array().unwrap().len();
+    let run = std::fs::read_dir(w.path().join("logs/runs"))
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.file_name().unwrap().to_string_lossy().starts_with("g-"))
+        .max()
+        .unwrap();
+    let samples = harness::record::Recording::open(&run)
+        .unwrap()
+        .vectors("/plant/state", "q")
+        .unwrap()
+        .0
+        .len();
+    let svgs = inline_polylines(section);
+    assert_eq!(svgs.len(), 2, "an overlay and a difference");
+    let overlay: Vec<usize> = svgs[0].iter().map(Vec::len).collect();
+    assert_eq!(overlay, [kept, samples]);
+    assert_eq!(svgs[1].iter().map(Vec::len).collect::<Vec<_>>(), [kept]);
+    for line in &svgs[0] {
+        assert!(
+            line.windows(2).all(|p| p[0].0 < p[1].0),
+            "points in time order"
+        );
+    }
+    // The failing score's row, the changed file, the links.
+    let regressed = section
+        .split("<tr class=\"regressed\">")
+        .skip(1)
+        .map(|r| &r[..r.find("</tr>").unwrap()])
+        .find(|r| r.contains("settling_time_after_end_s"))
+        .expect("the regressed score's row");
+    assert!(regressed.contains("REGRESSED"), "{regressed}");
+    assert!(
+        section.contains("kp = 250.0"),
+        "the scenario file as it is now"
+    );
+    let name = run.file_name().unwrap().to_string_lossy().to_string();
+    assert!(
+        section.contains(&format!("href=\"../logs/runs/{name}\"")),
+        "a link to the run"
+    );
+    assert!(
+        section.contains("href=\"../logs/baselines/g.json\""),
+        "a link to the baseline"
+    );
+}
+
+#[test]
+fn compare_writes_the_same_page_for_two_recordings() {
+    let w = Workdir::new();
+    w.write("a.toml", &scenario("a", 300.0));
+    w.write("b.toml", &scenario("a", 250.0));
+    assert_exit(&w.scenario(&["run", "a.toml", "--out", "a.mcap"]), 0);
+    assert_exit(&w.scenario(&["run", "b.toml", "--out", "b.mcap"]), 0);
+    let compare = w.scenario(&["compare", "a.mcap", "b.mcap", "--report", "cmp"]);
+    assert_exit(&compare, 1);
+    let html = std::fs::read_to_string(w.path().join("cmp/index.html")).unwrap();
+    assert!(html.contains("<h2>a: REGRESSED</h2>"), "{html}");
+    let svgs = inline_polylines(&html);
+    let samples = harness::record::Recording::open(&w.path().join("a.mcap"))
+        .unwrap()
+        .vectors("/plant/state", "q")
+        .unwrap()
+        .0
+        .len();
+    // A recording is its own full trace: both lines have every sample.
+    assert_eq!(
+        svgs[0].iter().map(Vec::len).collect::<Vec<_>>(),
+        [samples, samples]
+    );
+    assert!(html.contains("href=\"../a.mcap\"") && html.contains("href=\"../b.mcap\""));
+}

@@ -192,3 +192,41 @@ fn a_file_that_is_neither_a_recording_nor_a_sweep_result_exits_2() {
     }
     assert!(!w.path().join("logs/reports").exists());
 }
+
+#[test]
+fn units_come_from_the_recording_in_the_report_and_the_metrics() {
+    // The payload scenario scores an acceleration: every score of the
+    // signal is in m/s² (its port's unit in the channel's metadata), every
+    // effort in N·m; nowhere the generic `signal` or `effort`.
+    let w = Workdir::new();
+    let scenario = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("scenarios/rapier_ur16e_payload_zvd_zero_time_delay.toml");
+    let scenario = scenario.display().to_string();
+    assert_exit(&w.scenario(&["run", &scenario, "--out", "run.mcap"]), 0);
+    assert_exit(&w.scenario(&["report", "run.mcap", "--out", "report"]), 0);
+    let index = std::fs::read_to_string(w.path().join("report/index.html")).unwrap();
+    let row = |score: &str| {
+        let start = index.find(&format!("<tr><td>{score}</td>")).unwrap();
+        index[start..start + index[start..].find("</tr>").unwrap()].to_string()
+    };
+    assert!(
+        row("residual_vibration").contains("<td>m/s²</td>"),
+        "{}",
+        row("residual_vibration")
+    );
+    assert!(
+        row("peak_effort").contains("<td>N·m</td>"),
+        "{}",
+        row("peak_effort")
+    );
+    assert!(!index.contains("<td>signal</td>") && !index.contains("<td>effort</td>"));
+    let response = std::fs::read_to_string(w.path().join("report/response.svg")).unwrap();
+    assert!(
+        response.contains("/plant/state.payload_acceleration[0] (m/s²)"),
+        "the y axis"
+    );
+    let metrics = w.scenario(&["metrics", "run.mcap", "--json"]);
+    let units = &crate::json(&metrics)["units"];
+    assert_eq!(units["tracking_error_rms"], "m/s²", "{units}");
+    assert_eq!(units["peak_effort_rate"], "N·m/s", "{units}");
+}

@@ -4,7 +4,7 @@
 use std::path::PathBuf;
 
 use super::snapshot::{Recorded, Snapshot};
-use super::trace::Deviation;
+use super::trace::{Deviation, Trace};
 use crate::metrics::{Better, better};
 use crate::scenario::Tolerance;
 
@@ -101,6 +101,10 @@ pub struct TraceCheck {
     pub tolerance: f64,
     /// [`Verdict::Pass`], [`Verdict::Changed`] or [`Verdict::Regressed`].
     pub verdict: Verdict,
+    /// The baseline's trace (compact: at most [`super::trace::MAX_POINTS`]).
+    pub baseline: Trace,
+    /// The new run's trace, every sample.
+    pub now: Trace,
 }
 
 /// A run judged against a baseline.
@@ -211,6 +215,8 @@ pub fn compare(base: &Snapshot, now: &Recorded) -> Comparison {
             deviation,
             tolerance,
             verdict: trace_verdict,
+            baseline: base.trace.clone(),
+            now: now.snapshot.trace.clone(),
         },
         notes,
     }

@@ -76,7 +76,7 @@ fn change(base: f64, now: f64) -> String {
 }
 
 /// The word for a scenario's verdict.
-fn verdict_word(c: &Comparison) -> &'static str {
+pub fn verdict_word(c: &Comparison) -> &'static str {
     match c.verdict() {
         Verdict::Regressed => "REGRESSED",
         Verdict::Improved => "pass (improved)",

@@ -46,15 +46,16 @@ impl Snapshot {
     }
 }
 
-/// The scores of [`Scores::named`] as [`Score`]s.
-fn scores_of(scores: &Scores) -> Vec<Score> {
+/// The scores of [`Scores::named_in`] as [`Score`]s, for a scored signal
+/// in `signal_unit`.
+fn scores_of(scores: &Scores, signal_unit: Option<&str>) -> Vec<Score> {
     scores
-        .named()
+        .named_in(signal_unit)
         .into_iter()
         .map(|(name, value, unit)| Score {
             name: name.to_string(),
             value,
-            unit: unit.to_string(),
+            unit,
         })
         .collect()
 }
@@ -97,7 +98,7 @@ impl Recorded {
                 source: path.to_path_buf(),
                 scenario: scenario.to_string(),
                 signal: plan.signal.clone(),
-                scores: scores_of(&scores),
+                scores: scores_of(&scores, plan.signal_unit.as_deref()),
                 trace: Trace::new(t_s, y),
             },
             tolerances,

@@ -32,6 +32,23 @@ pub struct Score {
     pub meaning: &'static str,
 }
 
+/// The unit of every effort: the scored efforts are the `N·m` commands.
+pub const EFFORT_UNIT: &str = "N·m";
+
+impl Score {
+    /// Its unit for a scored signal in `signal_unit`: `signal` and
+    /// `effort` of [`Score::unit`] made concrete (a signal without a unit
+    /// is `1`); `signal` stays where the signal's unit is not known (`None`).
+    pub fn unit_for(&self, signal_unit: Option<&str>) -> String {
+        let unit = self.unit.replace("effort", EFFORT_UNIT);
+        match signal_unit {
+            Some("") => unit.replace("signal", "1"),
+            Some(signal) => unit.replace("signal", signal),
+            None => unit,
+        }
+    }
+}
+
 /// Declares the scores from one table: each line is a score's meaning,
 /// name, unit, better direction and whether the run table shows it, and
 /// becomes a field of [`Scores`], an entry of [`SCORES`] and of
@@ -113,7 +130,7 @@ scores! {
     "Time the shaping of the reference added to the motion, `t_end − t_end,unshaped` (`added_delay`)"
     added_delay_s: "s", Smaller, false;
     "Largest `|r⃛|`, the reference's peak jerk (`max_abs` of `target_jerk`): a smoother commanded motion"
-    peak_reference_jerk: "signal/s³", Smaller, false;
+    peak_reference_jerk: "rad/s³", Smaller, false;
 }
 
 impl Scores {
@@ -123,6 +140,16 @@ impl Scores {
             .iter()
             .zip(self.values())
             .map(|(s, v)| (s.name, v, s.unit))
+            .collect()
+    }
+
+    /// [`Scores::named`] with each unit for a scored signal in
+    /// `signal_unit` ([`Score::unit_for`]).
+    pub fn named_in(&self, signal_unit: Option<&str>) -> Vec<(&'static str, f64, String)> {
+        SCORES
+            .iter()
+            .zip(self.values())
+            .map(|(s, v)| (s.name, v, s.unit_for(signal_unit)))
             .collect()
     }
 }
@@ -236,7 +263,7 @@ mod tests {
             } else if name.ends_with("_pct") {
                 "%"
             } else if *name == "peak_reference_jerk" {
-                "signal/s³"
+                "rad/s³"
             } else if name.starts_with("peak_effort") {
                 if name.ends_with("rate") {
                     "effort/s"
@@ -248,6 +275,28 @@ mod tests {
             };
             assert_eq!(unit, &expected, "unit of {name}");
         }
+    }
+
+    #[test]
+    fn units_are_the_scored_signals_and_the_efforts_own() {
+        let scores = Scores::undefined();
+        let unit = |signal: Option<&str>, name: &str| {
+            let named = scores.named_in(signal);
+            named.into_iter().find(|(n, _, _)| *n == name).unwrap().2
+        };
+        let acceleration = Some("m/s²");
+        assert_eq!(unit(acceleration, "residual_vibration"), "m/s²");
+        assert_eq!(unit(acceleration, "tracking_error_rms"), "m/s²");
+        assert_eq!(unit(acceleration, "peak_effort"), "N·m");
+        assert_eq!(unit(acceleration, "peak_effort_rate"), "N·m/s");
+        assert_eq!(unit(acceleration, "peak_reference_jerk"), "rad/s³");
+        assert_eq!(unit(acceleration, "settling_time_s"), "s");
+        assert_eq!(unit(Some(""), "peak"), "1", "a count has no unit");
+        assert_eq!(
+            unit(None, "peak"),
+            "signal",
+            "a unit not known stays generic"
+        );
     }
 
     #[test]

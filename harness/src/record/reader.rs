@@ -132,6 +132,24 @@ impl Recording {
         Err(self.content(format!("no messages on {topic}")))
     }
 
+    /// The unit of the element at `path`, as its channel's metadata gives
+    /// it (`description (unit)` per port); `None` where the channel says
+    /// none (a recording whose signals are JSON).
+    pub fn unit(&self, path: &SignalPath) -> Result<Option<String>, ReadError> {
+        let summary = mcap::Summary::read(&self.bytes)
+            .map_err(|e| self.mcap_error(e))?
+            .ok_or_else(|| self.content("no summary".to_string()))?;
+        let channel = summary
+            .channels
+            .values()
+            .find(|c| c.topic == path.topic)
+            .ok_or_else(|| self.content(format!("no channel {}", path.topic)))?;
+        Ok(channel.metadata.get(&path.port).and_then(|text| {
+            let (_, unit) = text.rsplit_once(" (")?;
+            unit.strip_suffix(')').map(str::to_string)
+        }))
+    }
+
     /// Port `port` of every message on `topic`: times (s), which must
     /// increase from message to message, and one vector per message. The topic's messages are settle's protobuf signal
     /// messages (the port a `repeated double` field of the channel's

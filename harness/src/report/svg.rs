@@ -98,6 +98,15 @@ impl Plot {
 
     /// The plot as a standalone SVG document.
     pub fn svg(&self) -> String {
+        format!(
+            "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n{}",
+            self.element("area")
+        )
+    }
+
+    /// The plot as an `<svg>` element to inline in a page, its clip path
+    /// named `clip_id` (unique in the page).
+    pub fn element(&self, clip_id: &str) -> String {
         let finite = |v: &&f64| v.is_finite();
         let points = || {
             self.series.iter().flat_map(|s| {
@@ -128,8 +137,7 @@ impl Plot {
         let mut out = String::new();
         let _ = writeln!(
             out,
-            r#"<?xml version="1.0" encoding="UTF-8"?>
-<svg xmlns="http://www.w3.org/2000/svg" width="{WIDTH}" height="{HEIGHT}" viewBox="0 0 {WIDTH} {HEIGHT}" font-family="sans-serif" font-size="{FONT_SIZE}">
+            r#"<svg xmlns="http://www.w3.org/2000/svg" width="{WIDTH}" height="{HEIGHT}" viewBox="0 0 {WIDTH} {HEIGHT}" font-family="sans-serif" font-size="{FONT_SIZE}">
 <rect width="{WIDTH}" height="{HEIGHT}" fill="white"/>
 <text x="{}" y="22" text-anchor="middle" font-size="15">{}</text>"#,
             WIDTH / 2.0,
@@ -193,8 +201,8 @@ impl Plot {
         // Series, clipped to the plot area.
         let _ = writeln!(
             out,
-            r#"<clipPath id="area"><rect x="{LEFT}" y="{TOP}" width="{pw}" height="{ph}"/></clipPath>
-<g clip-path="url(#area)">"#
+            r#"<clipPath id="{clip_id}"><rect x="{LEFT}" y="{TOP}" width="{pw}" height="{ph}"/></clipPath>
+<g clip-path="url(#{clip_id})">"#
         );
         for (k, s) in self.series.iter().enumerate() {
             let colour = COLOURS[k % COLOURS.len()];

@@ -1,0 +1,295 @@
+//! The gate's verdicts as one self-contained HTML page (`scenario gate
+//! --report DIR`, `scenario compare A B --report DIR`): a section per
+//! scenario, regressions first, each with the baseline's trace and the new
+//! run's overlaid, their difference against the trace's tolerance band,
+//! the score table with every verdict, the notes, the scenario file when it
+//! changed since the baseline, and links to the files compared. The plots
+//! are inline SVG; the page has no script and loads nothing, so a CI
+//! artifact opens on any machine.
+
+use std::fmt::Write;
+use std::path::{Path, PathBuf};
+
+use super::report::{HEADER, rows, verdict_word};
+use super::{Checked, Comparison, Trace, Verdict};
+use crate::report::{Plot, Style, in_unit};
+use crate::table::number;
+use crate::xml::escape;
+
+/// The page's file in its folder.
+pub const INDEX: &str = "index.html";
+
+/// A trace longer than this is drawn every k-th sample.
+const MAX_DRAWN: usize = 20_000;
+
+/// One scenario on the page.
+pub struct Section<'a> {
+    /// The scenario's name.
+    pub name: &'a str,
+    /// Its comparison, or why there is none.
+    pub result: Result<&'a Comparison, String>,
+    /// The scenario file's text, shown when it changed since the baseline.
+    pub changed_file: Option<(PathBuf, String)>,
+}
+
+impl<'a> Section<'a> {
+    /// The section of a scenario the gate checked; the scenario file is
+    /// shown if the comparison says it changed.
+    pub fn of(checked: &'a Checked) -> Self {
+        let changed_file = checked.result.as_ref().ok().and_then(|c| {
+            let changed = c
+                .notes
+                .iter()
+                .any(|n| n.contains("has changed since the baseline"));
+            let text = std::fs::read_to_string(&checked.file).ok()?;
+            changed.then(|| (checked.file.clone(), text))
+        });
+        Section {
+            name: &checked.name,
+            result: checked.result.as_ref().map_err(ToString::to_string),
+            changed_file,
+        }
+    }
+
+    /// Where the section stands on the page: regressions, then scenarios
+    /// that could not be judged, then improvements, then passes.
+    fn rank(&self) -> u8 {
+        match &self.result {
+            Ok(c) if c.verdict() == Verdict::Regressed => 0,
+            Err(_) => 1,
+            Ok(c) if c.verdict() == Verdict::Improved => 2,
+            Ok(_) => 3,
+        }
+    }
+}
+
+/// Writes the page of `sections` to `dir/index.html` (the folder made if
+/// absent); its path.
+///
+/// # Errors
+///
+/// The folder or the file could not be written.
+pub fn write(sections: &[Section], dir: &Path) -> std::io::Result<PathBuf> {
+    std::fs::create_dir_all(dir)?;
+    let path = dir.join(INDEX);
+    std::fs::write(&path, page(sections, dir))?;
+    Ok(path)
+}
+
+/// The page of `sections`, its links relative to `dir` where they can be.
+pub fn page(sections: &[Section], dir: &Path) -> String {
+    let mut ordered: Vec<&Section> = sections.iter().collect();
+    ordered.sort_by_key(|s| s.rank());
+    let count = |rank: u8| ordered.iter().filter(|s| s.rank() == rank).count();
+    let mut out = format!(
+        "<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n\
+         <title>settle gate</title>\n<style>{STYLE}</style>\n</head>\n<body>\n\
+         <h1>settle gate: {} scenario(s), {} regressed, {} could not be judged, {} improved, {} passed</h1>\n<ul>\n",
+        ordered.len(),
+        count(0),
+        count(1),
+        count(2),
+        count(3)
+    );
+    for s in &ordered {
+        let _ = writeln!(
+            out,
+            "<li><a href=\"#{0}\">{0}</a>: {1}</li>",
+            escape(s.name),
+            escape(&headline(s))
+        );
+    }
+    out.push_str("</ul>\n");
+    for (k, s) in ordered.iter().enumerate() {
+        section(&mut out, s, k, dir);
+    }
+    out.push_str("</body>\n</html>\n");
+    out
+}
+
+/// The section's verdict in words.
+fn headline(s: &Section) -> String {
+    match &s.result {
+        Ok(c) => verdict_word(c).to_string(),
+        Err(_) => "could not be judged".to_string(),
+    }
+}
+
+/// Appends section `s`, the `k`-th on the page.
+fn section(out: &mut String, s: &Section, k: usize, dir: &Path) {
+    let class = match s.rank() {
+        0 => "regressed",
+        1 => "error",
+        _ => "pass",
+    };
+    let _ = writeln!(
+        out,
+        "<section id=\"{0}\" class=\"{class}\">\n<h2>{0}: {1}</h2>",
+        escape(s.name),
+        escape(&headline(s))
+    );
+    let c = match &s.result {
+        Ok(c) => *c,
+        Err(e) => {
+            let _ = writeln!(out, "<p>{}</p>\n</section>", escape(e));
+            return;
+        }
+    };
+    let _ = writeln!(
+        out,
+        "<p>The run <a href=\"{}\">{}</a> against the baseline <a href=\"{}\">{}</a>.</p>",
+        escape(&link(&c.now, dir)),
+        escape(&c.now.display().to_string()),
+        escape(&link(&c.baseline, dir)),
+        escape(&c.baseline.display().to_string())
+    );
+    for note in &c.notes {
+        let _ = writeln!(out, "<p class=\"note\">{}</p>", escape(note));
+    }
+    out.push_str(&overlay(c).element(&format!("overlay-{k}")));
+    out.push_str(&difference(c).element(&format!("difference-{k}")));
+    out.push_str("<table>\n<tr>");
+    for h in HEADER {
+        let _ = write!(out, "<th>{h}</th>");
+    }
+    out.push_str("</tr>\n");
+    for row in rows(c) {
+        let regressed = row[5] == Verdict::Regressed.label();
+        out.push_str(if regressed {
+            "<tr class=\"regressed\">"
+        } else {
+            "<tr>"
+        });
+        for cell in row {
+            let _ = write!(out, "<td>{}</td>", escape(&cell));
+        }
+        out.push_str("</tr>\n");
+    }
+    out.push_str("</table>\n");
+    if let Some((file, text)) = &s.changed_file {
+        let _ = writeln!(
+            out,
+            "<p>{} as it is now:</p>\n<pre>{}</pre>",
+            escape(&file.display().to_string()),
+            escape(text)
+        );
+    }
+    out.push_str("</section>\n");
+}
+
+/// The baseline's trace (its kept samples) and the new run's (every
+/// sample, up to [`MAX_DRAWN`]) on one plot.
+pub fn overlay(c: &Comparison) -> Plot {
+    let unit = signal_unit(c);
+    let drawn = drawn(&c.trace.now);
+    Plot::new(
+        &format!("{}: baseline and run", c.trace.signal),
+        "time (s)",
+        &in_unit(&c.trace.signal, unit),
+    )
+    .with(
+        "baseline",
+        c.trace.baseline.t_s.clone(),
+        c.trace.baseline.y.clone(),
+        Style::Line,
+    )
+    .with("run", drawn.t_s, drawn.y, Style::Line)
+}
+
+/// The run's trace minus the baseline's at the baseline's times, with the
+/// trace's tolerance as a band.
+pub fn difference(c: &Comparison) -> Plot {
+    let unit = signal_unit(c);
+    let base = &c.trace.baseline;
+    let delta: Vec<f64> = base
+        .t_s
+        .iter()
+        .zip(&base.y)
+        .map(|(t, y)| c.trace.now.at(*t).map_or(f64::NAN, |now| now - y))
+        .collect();
+    let tolerance = c.trace.tolerance;
+    let mut plot = Plot::new(
+        &format!(
+            "run − baseline: at most {} allowed, {} found",
+            number(tolerance),
+            number(c.trace.deviation.max)
+        ),
+        "time (s)",
+        &in_unit("run − baseline", unit),
+    )
+    .with("run − baseline", base.t_s.clone(), delta, Style::Line);
+    plot.rules = vec![
+        (tolerance, format!("+{}", number(tolerance))),
+        (-tolerance, format!("−{}", number(tolerance))),
+    ];
+    plot
+}
+
+/// The scored signal's unit: that of its `peak`, a score in the signal's
+/// own unit.
+fn signal_unit(c: &Comparison) -> Option<&str> {
+    c.scores
+        .iter()
+        .find(|s| s.name == "peak")
+        .map(|s| s.unit.as_str())
+}
+
+/// `trace`, every k-th sample so that at most [`MAX_DRAWN`] are drawn.
+fn drawn(trace: &Trace) -> Trace {
+    trace.every(trace.len().div_ceil(MAX_DRAWN).max(1))
+}
+
+/// `path` as a link from a page in `dir`: relative when both resolve and
+/// share a root, else the path as given.
+fn link(path: &Path, dir: &Path) -> String {
+    let relative = path
+        .canonicalize()
+        .ok()
+        .zip(dir.canonicalize().ok())
+        .and_then(|(path, dir)| relative_to(&path, &dir));
+    relative
+        .unwrap_or_else(|| path.to_path_buf())
+        .display()
+        .to_string()
+}
+
+/// `path` relative to `dir` (both absolute): `..` up to their common
+/// ancestor, then down.
+fn relative_to(path: &Path, dir: &Path) -> Option<PathBuf> {
+    let common = path
+        .components()
+        .zip(dir.components())
+        .take_while(|(a, b)| a == b)
+        .count();
+    if common == 0 {
+        return None;
+    }
+    let mut out = PathBuf::new();
+    for _ in dir.components().skip(common) {
+        out.push("..");
+    }
+    out.extend(path.components().skip(common));
+    Some(out)
+}
+
+/// The page's style: readable tables, a red mark on what regressed.
+const STYLE: &str = "body{font-family:sans-serif;margin:2em;max-width:60em}\
+    section{border-top:1px solid #ccc;padding-top:1em;margin-top:2em}\
+    section.regressed h2,tr.regressed td{color:#b00}\
+    section.error h2{color:#a60}\
+    table{border-collapse:collapse}td,th{border:1px solid #ddd;padding:2px 8px;text-align:left}\
+    p.note{background:#fff6e0;padding:4px}pre{background:#f4f4f4;padding:8px;overflow:auto}\
+    svg{display:block;margin:1em 0;max-width:100%;height:auto}";
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn links_go_up_to_the_common_folder_and_down() {
+        let rel = relative_to(Path::new("/a/b/runs/x.mcap"), Path::new("/a/b/report"));
+        assert_eq!(rel, Some(PathBuf::from("../runs/x.mcap")));
+        let rel = relative_to(Path::new("/a/x.json"), Path::new("/a/b/c"));
+        assert_eq!(rel, Some(PathBuf::from("../../x.json")));
+    }
+}
