@@ -14,6 +14,7 @@
 //! cases (`score-<name>.svg`, one point per case where it is defined, with
 //! its 5th, 50th and 95th percentiles), and tabulates the distributions.
 
+pub mod png;
 mod svg;
 
 use std::fmt::Write;
@@ -58,6 +59,37 @@ pub enum ReportError {
         /// What the OS said.
         source: std::io::Error,
     },
+    /// A plot could not be rasterized.
+    #[error("{}: {message}", path.display())]
+    Png {
+        /// The plot's SVG file.
+        path: PathBuf,
+        /// What failed.
+        message: String,
+    },
+}
+
+/// Writes a PNG beside each SVG plot of `written` (`response.png` beside
+/// `response.svg`, …, [`png::render`]); their paths.
+pub fn write_pngs(written: &Written) -> Result<Vec<PathBuf>, ReportError> {
+    written
+        .plots
+        .iter()
+        .map(|svg| {
+            let io = |path: &Path| {
+                let path = path.to_path_buf();
+                move |source| ReportError::Io { path, source }
+            };
+            let text = std::fs::read_to_string(svg).map_err(io(svg))?;
+            let bytes = png::render(&text).map_err(|message| ReportError::Png {
+                path: svg.clone(),
+                message,
+            })?;
+            let path = svg.with_extension("png");
+            std::fs::write(&path, bytes).map_err(io(&path))?;
+            Ok(path)
+        })
+        .collect()
 }
 
 /// A written report.

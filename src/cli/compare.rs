@@ -28,6 +28,9 @@ pub struct Args {
     /// difference and the scores' verdicts, on a self-contained page.
     #[arg(long, value_name = "DIR")]
     report: Option<PathBuf>,
+    /// With `--report`: also write the two plots as PNG files there.
+    #[arg(long, requires = "report")]
+    png: bool,
 }
 
 /// Compares the two recordings and prints the table.
@@ -49,9 +52,13 @@ pub fn run(args: Args) -> CommandOutcome {
             result: Ok(&comparison),
             changed_file: None,
         };
-        let page = html::write(&[section], dir)
+        let sections = [section];
+        let page = html::write(&sections, dir)
             .map_err(|e| Refusal::bad_input(format!("{}: {e}", dir.display())))?;
         eprintln!("wrote {}", page.display());
+        if args.png {
+            html::write_pngs(&sections, dir).map_err(Refusal::bad_input)?;
+        }
     }
     Ok(match comparison.verdict() {
         Verdict::Regressed => Exit::RunFailed,

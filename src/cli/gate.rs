@@ -66,6 +66,10 @@ pub struct Args {
     /// traces overlaid, their difference and the scores' verdicts.
     #[arg(long, value_name = "DIR")]
     report: Option<PathBuf>,
+    /// With `--report`: also write each scenario's two plots as PNG files
+    /// there (rasterized in-process, no system tools).
+    #[arg(long, requires = "report")]
+    png: bool,
     /// Print one JSON object instead of the tables: `{"verdict", "summary",
     /// "scenarios": [{"scenario", "verdict", "scores": […], "trace": {…}, …}]}`.
     #[arg(long)]
@@ -110,6 +114,12 @@ pub fn run(args: Args) -> CommandOutcome {
                 eprintln!("error: {}: {e}", dir.display());
                 exit = Exit::BadInput;
             }
+        }
+        if args.png
+            && let Err(e) = html::write_pngs(&sections, dir)
+        {
+            eprintln!("error: {e}");
+            exit = Exit::BadInput;
         }
     }
     Ok(exit)

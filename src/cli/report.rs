@@ -1,5 +1,6 @@
-//! `scenario report RUN.mcap|SWEEP_DIR_OR_JSON [--out DIR]`: SVG plots and
-//! one HTML page of a recorded run or a sweep's results.
+//! `scenario report RUN.mcap|SWEEP_DIR_OR_JSON [--out DIR] [--png]`: SVG
+//! plots (and PNG pictures of them) and one HTML page of a recorded run or
+//! a sweep's results.
 //!
 //! | exit code | meaning |
 //! |---|---|
@@ -9,7 +10,7 @@
 use std::path::{Path, PathBuf};
 
 use super::{CommandOutcome, Exit, Refusal, warn_if_cut};
-use harness::report::{Input, write};
+use harness::report::{Input, write, write_pngs};
 
 /// Where reports go by default, relative to the working directory.
 const REPORTS_DIR: &str = "logs/reports";
@@ -23,6 +24,10 @@ pub struct Args {
     /// The report's folder; default `logs/reports/<run or sweep name>/`.
     #[arg(long)]
     out: Option<PathBuf>,
+    /// Also write each plot as a PNG beside its SVG (rasterized in-process,
+    /// no system tools).
+    #[arg(long)]
+    png: bool,
 }
 
 /// Writes the report and prints the files written.
@@ -38,7 +43,11 @@ pub fn run(args: Args) -> CommandOutcome {
         write(&input, &dir)
     });
     let written = written.map_err(Refusal::bad_input)?;
-    for plot in &written.plots {
+    let pngs = match args.png {
+        true => write_pngs(&written).map_err(Refusal::bad_input)?,
+        false => Vec::new(),
+    };
+    for plot in written.plots.iter().chain(&pngs) {
         println!("{}", plot.display());
     }
     println!("{}", written.index.display());

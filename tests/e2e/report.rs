@@ -230,3 +230,50 @@ fn units_come_from_the_recording_in_the_report_and_the_metrics() {
     assert_eq!(units["tracking_error_rms"], "m/s²", "{units}");
     assert_eq!(units["peak_effort_rate"], "N·m/s", "{units}");
 }
+
+/// The width and height of the PNG file at `path`, as the `png` crate
+/// decodes it (every row read).
+fn png_size(path: &Path) -> (u32, u32) {
+    let decoder = png::Decoder::new(std::io::BufReader::new(std::fs::File::open(path).unwrap()));
+    let mut reader = decoder.read_info().unwrap();
+    let mut pixels = vec![0; reader.output_buffer_size().unwrap()];
+    let frame = reader.next_frame(&mut pixels).unwrap();
+    (frame.width, frame.height)
+}
+
+#[test]
+fn png_pictures_of_the_plots_decode_at_the_plots_size() {
+    let w = Workdir::new();
+    w.write("s.toml", BASE);
+    assert_exit(&w.scenario(&["run", "s.toml", "--out", "run.mcap"]), 0);
+    assert_exit(
+        &w.scenario(&["report", "run.mcap", "--out", "report", "--png"]),
+        0,
+    );
+    for plot in ["response", "tracking_error", "effort", "spectrum"] {
+        assert_eq!(
+            png_size(&w.path().join(format!("report/{plot}.png"))),
+            (800, 400),
+            "{plot}"
+        );
+    }
+    let other = BASE.replace("kp = 300.0", "kp = 250.0");
+    w.write("t.toml", &other);
+    assert_exit(&w.scenario(&["run", "t.toml", "--out", "other.mcap"]), 0);
+    let compare = w.scenario(&[
+        "compare",
+        "run.mcap",
+        "other.mcap",
+        "--report",
+        "cmp",
+        "--png",
+    ]);
+    assert_exit(&compare, 1);
+    for kind in ["traces", "difference"] {
+        assert_eq!(
+            png_size(&w.path().join(format!("cmp/e2e-{kind}.png"))),
+            (800, 400),
+            "{kind}"
+        );
+    }
+}

@@ -76,6 +76,28 @@ pub fn write(sections: &[Section], dir: &Path) -> std::io::Result<PathBuf> {
     Ok(path)
 }
 
+/// Writes each compared section's two plots as PNG files into `dir`
+/// (`NAME-traces.png`, `NAME-difference.png`, [`crate::report::png`]);
+/// their paths.
+///
+/// # Errors
+///
+/// A plot that could not be rasterized or written, with its file.
+pub fn write_pngs(sections: &[Section], dir: &Path) -> Result<Vec<PathBuf>, String> {
+    let mut written = Vec::new();
+    for s in sections {
+        let Ok(c) = &s.result else { continue };
+        for (kind, plot) in [("traces", overlay(c)), ("difference", difference(c))] {
+            let path = dir.join(format!("{}-{kind}.png", s.name));
+            let bytes = crate::report::png::render(&plot.svg())
+                .map_err(|e| format!("{}: {e}", path.display()))?;
+            std::fs::write(&path, bytes).map_err(|e| format!("{}: {e}", path.display()))?;
+            written.push(path);
+        }
+    }
+    Ok(written)
+}
+
 /// The page of `sections`, its links relative to `dir` where they can be.
 pub fn page(sections: &[Section], dir: &Path) -> String {
     let mut ordered: Vec<&Section> = sections.iter().collect();

@@ -40,7 +40,8 @@ pub struct Plot {
     pub y_label: String,
     /// The series, drawn in order.
     pub series: Vec<Series>,
-    /// Horizontal lines across the plot: value and label.
+    /// Horizontal lines across the plot: value and label (at its left end,
+    /// clear of the legend).
     pub rules: Vec<(f64, String)>,
     /// Vertical lines across the plot: value and label.
     pub marks: Vec<(f64, String)>,
@@ -180,9 +181,9 @@ impl Plot {
             let y = sy(*value);
             let _ = writeln!(
                 out,
-                r##"<line class="rule" x1="{LEFT}" y1="{y:.2}" x2="{:.2}" y2="{y:.2}" stroke="#888" stroke-dasharray="4 3"/><text x="{:.2}" y="{:.2}" text-anchor="end" fill="#666">{}</text>"##,
+                r##"<line class="rule" x1="{LEFT}" y1="{y:.2}" x2="{:.2}" y2="{y:.2}" stroke="#888" stroke-dasharray="4 3"/><text x="{:.2}" y="{:.2}" fill="#666">{}</text>"##,
                 LEFT + pw,
-                LEFT + pw - 4.0,
+                LEFT + 4.0,
                 y - 3.0,
                 escape(label)
             );
