@@ -51,6 +51,7 @@ pub fn run(args: Args) -> CommandOutcome {
             name: &comparison.scenario,
             result: Ok(&comparison),
             changed_file: None,
+            failed_run: None,
         };
         let sections = [section];
         let page = html::write(&sections, dir)

@@ -513,15 +513,26 @@ fn the_gate_report_shows_a_regression_first_with_both_traces_and_the_failing_sco
         section.contains("kp = 250.0"),
         "the scenario file as it is now"
     );
+    // The run and the baseline it regressed against are kept beside the
+    // page and linked there; the passing scenario's run is not.
     let name = run.file_name().unwrap().to_string_lossy().to_string();
     assert!(
-        section.contains(&format!("href=\"../logs/runs/{name}\"")),
+        section.contains(&format!("href=\"runs/{name}\"")),
         "a link to the run"
     );
     assert!(
-        section.contains("href=\"../logs/baselines/g.json\""),
+        section.contains("href=\"baselines/g.json\""),
         "a link to the baseline"
     );
+    assert_eq!(
+        std::fs::read(w.path().join("report/runs").join(&name)).unwrap(),
+        std::fs::read(&run).unwrap()
+    );
+    assert!(w.path().join("report/baselines/g.json").is_file());
+    let kept: Vec<_> = std::fs::read_dir(w.path().join("report/runs"))
+        .unwrap()
+        .collect();
+    assert_eq!(kept.len(), 1, "only the regressed run is kept");
 }
 
 #[test]
@@ -547,5 +558,9 @@ fn compare_writes_the_same_page_for_two_recordings() {
         svgs[0].iter().map(Vec::len).collect::<Vec<_>>(),
         [samples, samples]
     );
-    assert!(html.contains("href=\"../a.mcap\"") && html.contains("href=\"../b.mcap\""));
+    assert!(html.contains("href=\"runs/b.mcap\"") && html.contains("href=\"baselines/a.mcap\""));
+    assert!(
+        w.path().join("cmp/runs/b.mcap").is_file()
+            && w.path().join("cmp/baselines/a.mcap").is_file()
+    );
 }

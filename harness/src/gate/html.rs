@@ -4,14 +4,17 @@
 //! run's overlaid, their difference against the trace's tolerance band,
 //! the score table with every verdict, the notes, the scenario file when it
 //! changed since the baseline, and links to the files compared. The plots
-//! are inline SVG; the page has no script and loads nothing, so a CI
-//! artifact opens on any machine.
+//! are inline SVG; the page has no script and loads nothing. The
+//! recordings of the scenarios that regressed or whose run failed, and the
+//! baselines they were judged against, are copied beside the page
+//! (`runs/`, `baselines/`) and linked there, so the folder alone is what a
+//! reviewer needs: a CI artifact that opens on any machine.
 
 use std::fmt::Write;
 use std::path::{Path, PathBuf};
 
 use super::report::{HEADER, rows, verdict_word};
-use super::{Checked, Comparison, Trace, Verdict};
+use super::{Checked, Comparison, GateError, Trace, Verdict};
 use crate::report::{Plot, Style, in_unit};
 use crate::table::number;
 use crate::xml::escape;
@@ -30,6 +33,8 @@ pub struct Section<'a> {
     pub result: Result<&'a Comparison, String>,
     /// The scenario file's text, shown when it changed since the baseline.
     pub changed_file: Option<(PathBuf, String)>,
+    /// The recording of a run that failed (no comparison).
+    pub failed_run: Option<PathBuf>,
 }
 
 impl<'a> Section<'a> {
@@ -44,10 +49,31 @@ impl<'a> Section<'a> {
             let text = std::fs::read_to_string(&checked.file).ok()?;
             changed.then(|| (checked.file.clone(), text))
         });
+        let failed_run = match &checked.result {
+            Err(GateError::RunFailed { recording, .. }) => Some(recording.clone()),
+            _ => None,
+        };
         Section {
             name: &checked.name,
             result: checked.result.as_ref().map_err(ToString::to_string),
             changed_file,
+            failed_run,
+        }
+    }
+
+    /// The files a reviewer of this section needs beside the page, each
+    /// with the folder it goes to: the run and the baseline compared if it
+    /// regressed, the recording of a run that failed.
+    fn kept(&self) -> Vec<(&Path, &'static str)> {
+        match (&self.result, &self.failed_run) {
+            (Ok(c), _) if c.verdict() == Verdict::Regressed => {
+                vec![
+                    (c.now.as_path(), "runs"),
+                    (c.baseline.as_path(), "baselines"),
+                ]
+            }
+            (Err(_), Some(run)) => vec![(run.as_path(), "runs")],
+            _ => Vec::new(),
         }
     }
 
@@ -64,15 +90,25 @@ impl<'a> Section<'a> {
 }
 
 /// Writes the page of `sections` to `dir/index.html` (the folder made if
-/// absent); its path.
+/// absent), with the files its reviewers need copied beside it; its path.
 ///
 /// # Errors
 ///
-/// The folder or the file could not be written.
+/// The folder or a file could not be written.
 pub fn write(sections: &[Section], dir: &Path) -> std::io::Result<PathBuf> {
     std::fs::create_dir_all(dir)?;
+    let mut copies = Vec::new();
+    for (file, folder) in sections.iter().flat_map(Section::kept) {
+        let Some(name) = file.file_name() else {
+            continue;
+        };
+        let copy = dir.join(folder).join(name);
+        std::fs::create_dir_all(dir.join(folder))?;
+        std::fs::copy(file, &copy)?;
+        copies.push((file.to_path_buf(), copy));
+    }
     let path = dir.join(INDEX);
-    std::fs::write(&path, page(sections, dir))?;
+    std::fs::write(&path, page(sections, dir, &copies))?;
     Ok(path)
 }
 
@@ -98,8 +134,9 @@ pub fn write_pngs(sections: &[Section], dir: &Path) -> Result<Vec<PathBuf>, Stri
     Ok(written)
 }
 
-/// The page of `sections`, its links relative to `dir` where they can be.
-pub fn page(sections: &[Section], dir: &Path) -> String {
+/// The page of `sections`, its links relative to `dir` where they can be,
+/// to the copies of `copies` (original, copy) where a file has one.
+pub fn page(sections: &[Section], dir: &Path, copies: &[(PathBuf, PathBuf)]) -> String {
     let mut ordered: Vec<&Section> = sections.iter().collect();
     ordered.sort_by_key(|s| s.rank());
     let count = |rank: u8| ordered.iter().filter(|s| s.rank() == rank).count();
@@ -122,8 +159,12 @@ pub fn page(sections: &[Section], dir: &Path) -> String {
         );
     }
     out.push_str("</ul>\n");
+    let link = |path: &Path| {
+        let copy = copies.iter().find(|(original, _)| original == path);
+        link(copy.map_or(path, |(_, copy)| copy.as_path()), dir)
+    };
     for (k, s) in ordered.iter().enumerate() {
-        section(&mut out, s, k, dir);
+        section(&mut out, s, k, &link);
     }
     out.push_str("</body>\n</html>\n");
     out
@@ -137,8 +178,8 @@ fn headline(s: &Section) -> String {
     }
 }
 
-/// Appends section `s`, the `k`-th on the page.
-fn section(out: &mut String, s: &Section, k: usize, dir: &Path) {
+/// Appends section `s`, the `k`-th on the page, its files linked by `link`.
+fn section(out: &mut String, s: &Section, k: usize, link: &dyn Fn(&Path) -> String) {
     let class = match s.rank() {
         0 => "regressed",
         1 => "error",
@@ -153,16 +194,25 @@ fn section(out: &mut String, s: &Section, k: usize, dir: &Path) {
     let c = match &s.result {
         Ok(c) => *c,
         Err(e) => {
-            let _ = writeln!(out, "<p>{}</p>\n</section>", escape(e));
+            let _ = writeln!(out, "<p>{}</p>", escape(e));
+            if let Some(run) = &s.failed_run {
+                let _ = writeln!(
+                    out,
+                    "<p>The failed run: <a href=\"{}\">{}</a>.</p>",
+                    escape(&link(run)),
+                    escape(&run.display().to_string())
+                );
+            }
+            out.push_str("</section>\n");
             return;
         }
     };
     let _ = writeln!(
         out,
         "<p>The run <a href=\"{}\">{}</a> against the baseline <a href=\"{}\">{}</a>.</p>",
-        escape(&link(&c.now, dir)),
+        escape(&link(&c.now)),
         escape(&c.now.display().to_string()),
-        escape(&link(&c.baseline, dir)),
+        escape(&link(&c.baseline)),
         escape(&c.baseline.display().to_string())
     );
     for note in &c.notes {
