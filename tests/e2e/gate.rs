@@ -209,7 +209,7 @@ fn the_junit_xml_has_one_testcase_per_gated_scenario_for_a_standard_reader() {
     let (before, after) = (settling_after_end(300.0), settling_after_end(250.0));
     assert!(
         markdown.contains(&format!(
-            "| settling_time_after_end_s | {before} | {after} |"
+            "| settling_time_after_end_s | s | {before} | {after} |"
         )),
         "{markdown}"
     );

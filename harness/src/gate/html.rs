@@ -13,7 +13,7 @@
 use std::fmt::Write;
 use std::path::{Path, PathBuf};
 
-use super::report::{HEADER, rows, verdict_word};
+use super::report::{HEADER, rows, signal_unit, verdict_word};
 use super::{Checked, Comparison, GateError, Trace, Verdict};
 use crate::report::{Plot, Style, in_unit};
 use crate::table::number;
@@ -226,7 +226,7 @@ fn section(out: &mut String, s: &Section, k: usize, link: &dyn Fn(&Path) -> Stri
     }
     out.push_str("</tr>\n");
     for row in rows(c) {
-        let regressed = row[5] == Verdict::Regressed.label();
+        let regressed = row[6] == Verdict::Regressed.label();
         out.push_str(if regressed {
             "<tr class=\"regressed\">"
         } else {
@@ -295,15 +295,6 @@ pub fn difference(c: &Comparison) -> Plot {
         (-tolerance, format!("−{}", number(tolerance))),
     ];
     plot
-}
-
-/// The scored signal's unit: that of its `peak`, a score in the signal's
-/// own unit.
-fn signal_unit(c: &Comparison) -> Option<&str> {
-    c.scores
-        .iter()
-        .find(|s| s.name == "peak")
-        .map(|s| s.unit.as_str())
 }
 
 /// `trace`, every k-th sample so that at most [`MAX_DRAWN`] are drawn.

@@ -14,24 +14,42 @@ use super::{Checked, Comparison, ScoreCheck, TraceCheck, Verdict};
 use crate::table::{Table, number};
 
 /// The columns of a comparison's table.
-pub const HEADER: [&str; 6] = ["score", "baseline", "now", "change", "tolerance", "verdict"];
+pub const HEADER: [&str; 7] = [
+    "score",
+    "unit",
+    "baseline",
+    "now",
+    "change",
+    "tolerance",
+    "verdict",
+];
 
 /// A comparison's table rows, in the columns of [`HEADER`].
-pub fn rows(c: &Comparison) -> Vec<[String; 6]> {
+pub fn rows(c: &Comparison) -> Vec<[String; 7]> {
     let (gated, shown): (Vec<&ScoreCheck>, Vec<&ScoreCheck>) =
         c.scores.iter().partition(|s| s.tolerance.is_some());
-    let mut rows: Vec<[String; 6]> = gated.into_iter().map(score_row).collect();
-    rows.push(trace_row(&c.trace));
+    let mut rows: Vec<[String; 7]> = gated.into_iter().map(score_row).collect();
+    rows.push(trace_row(&c.trace, signal_unit(c).unwrap_or("signal")));
     rows.extend(shown.into_iter().map(score_row));
     rows
 }
 
-fn score_row(s: &ScoreCheck) -> [String; 6] {
+/// The scored signal's unit: that of its `peak`, a score in the signal's
+/// own unit.
+pub fn signal_unit(c: &Comparison) -> Option<&str> {
+    c.scores
+        .iter()
+        .find(|s| s.name == "peak")
+        .map(|s| s.unit.as_str())
+}
+
+fn score_row(s: &ScoreCheck) -> [String; 7] {
     let tolerance = s
         .allowed()
         .map_or("—".into(), |a| format!("±{}", number(a)));
     [
         s.name.clone(),
+        s.unit.clone(),
         number(s.baseline),
         number(s.now),
         change(s.baseline, s.now),
@@ -40,7 +58,7 @@ fn score_row(s: &ScoreCheck) -> [String; 6] {
     ]
 }
 
-fn trace_row(t: &TraceCheck) -> [String; 6] {
+fn trace_row(t: &TraceCheck, unit: &str) -> [String; 7] {
     let at = if t.deviation.max == 0.0 {
         "—".into()
     } else {
@@ -48,6 +66,7 @@ fn trace_row(t: &TraceCheck) -> [String; 6] {
     };
     [
         format!("trace {}", t.signal),
+        unit.to_string(),
         format!("{} points", t.points),
         format!("max |Δ| {}", number(t.deviation.max)),
         at,
