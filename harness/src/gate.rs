@@ -321,6 +321,7 @@ fn against(baseline: &Baseline, path: &Path, rerun: &Rerun) -> Comparison {
             short(&baseline.sha256),
             short(&rerun.sha256),
         ));
+        comparison.changed_file = Some(rerun.file.clone());
     }
     comparison
 }

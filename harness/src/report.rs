@@ -69,6 +69,12 @@ pub enum ReportError {
     },
 }
 
+/// The error of a failed read or write of `path`.
+fn io(path: &Path) -> impl FnOnce(std::io::Error) -> ReportError {
+    let path = path.to_path_buf();
+    move |source| ReportError::Io { path, source }
+}
+
 /// Writes a PNG beside each SVG plot of `written` (`response.png` beside
 /// `response.svg`, …, [`png::render`]); their paths.
 pub fn write_pngs(written: &Written) -> Result<Vec<PathBuf>, ReportError> {
@@ -76,10 +82,6 @@ pub fn write_pngs(written: &Written) -> Result<Vec<PathBuf>, ReportError> {
         .plots
         .iter()
         .map(|svg| {
-            let io = |path: &Path| {
-                let path = path.to_path_buf();
-                move |source| ReportError::Io { path, source }
-            };
             let text = std::fs::read_to_string(svg).map_err(io(svg))?;
             let bytes = png::render(&text).map_err(|message| ReportError::Png {
                 path: svg.clone(),
@@ -459,10 +461,6 @@ fn write_all(
     notes: &[String],
     plots: Vec<(String, Plot, String)>,
 ) -> Result<Written, ReportError> {
-    let io = |path: &Path| {
-        let path = path.to_path_buf();
-        move |source| ReportError::Io { path, source }
-    };
     std::fs::create_dir_all(dir).map_err(io(dir))?;
     let mut page = format!(
         r#"<!DOCTYPE html>

@@ -123,6 +123,9 @@ pub struct Comparison {
     /// What a reader should know besides the verdicts (a changed scenario
     /// file, different scenarios compared).
     pub notes: Vec<String>,
+    /// The scenario file, when it is not the one the baseline was blessed
+    /// from (its sha256 moved).
+    pub changed_file: Option<PathBuf>,
 }
 
 impl Comparison {
@@ -219,6 +222,7 @@ pub fn compare(base: &Snapshot, now: &Recorded) -> Comparison {
             now: now.snapshot.trace.clone(),
         },
         notes,
+        changed_file: None,
     }
 }
 

@@ -39,15 +39,11 @@ pub struct Section<'a> {
 
 impl<'a> Section<'a> {
     /// The section of a scenario the gate checked; the scenario file is
-    /// shown if the comparison says it changed.
+    /// shown if it changed since the baseline.
     pub fn of(checked: &'a Checked) -> Self {
         let changed_file = checked.result.as_ref().ok().and_then(|c| {
-            let changed = c
-                .notes
-                .iter()
-                .any(|n| n.contains("has changed since the baseline"));
-            let text = std::fs::read_to_string(&checked.file).ok()?;
-            changed.then(|| (checked.file.clone(), text))
+            let file = c.changed_file.as_ref()?;
+            Some((file.clone(), std::fs::read_to_string(file).ok()?))
         });
         let failed_run = match &checked.result {
             Err(GateError::RunFailed { recording, .. }) => Some(recording.clone()),
@@ -159,12 +155,12 @@ pub fn page(sections: &[Section], dir: &Path, copies: &[(PathBuf, PathBuf)]) -> 
         );
     }
     out.push_str("</ul>\n");
-    let link = |path: &Path| {
+    let linked = |path: &Path| {
         let copy = copies.iter().find(|(original, _)| original == path);
         link(copy.map_or(path, |(_, copy)| copy.as_path()), dir)
     };
     for (k, s) in ordered.iter().enumerate() {
-        section(&mut out, s, k, &link);
+        section(&mut out, s, k, &linked);
     }
     out.push_str("</body>\n</html>\n");
     out
