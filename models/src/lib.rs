@@ -25,6 +25,7 @@
 
 pub mod control;
 pub mod dynamics;
+pub mod nlp;
 pub mod ode;
 pub mod planning;
 pub mod plant;

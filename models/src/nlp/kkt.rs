@@ -1,0 +1,362 @@
+//! The Newton step of the primal-dual equations (Wächter & Biegler 2006,
+//! eq. 13) from one sparse LDLᵀ factorization.
+//!
+//! The variables are x and the slacks s of the inequality rows; the
+//! unknowns of a step (Δx, Δs, Δy_c, Δy_d) solve
+//!
+//! ```text
+//! ⎡ W + Σ_x + δ_w I     0          J_cᵀ     J_dᵀ  ⎤ ⎡Δx  ⎤   ⎡r_x⎤
+//! ⎢ 0                   Σ_s + δ_w I  0       −I    ⎥ ⎢Δs  ⎥ = ⎢r_s⎥
+//! ⎢ J_c                 0          −δ_c I    0     ⎥ ⎢Δy_c⎥   ⎢r_c⎥
+//! ⎣ J_d                 −I          0       −δ_c I ⎦ ⎣Δy_d⎦   ⎣r_d⎦
+//! ```
+//!
+//! The slack rows and columns are eliminated exactly: with a = Σ_s + δ_w
+//! and D = a/(1 + a δ_c) (per inequality row),
+//! Δy_d = D (J_d Δx − r_d − r_s/a) and Δs = (r_s + Δy_d)/a, which leaves
+//!
+//! ```text
+//! ⎡ W + Σ_x + δ_w I + J_dᵀ D J_d   J_cᵀ   ⎤ ⎡Δx  ⎤   ⎡r_x + J_dᵀ D (r_d + r_s/a)⎤
+//! ⎣ J_c                            −δ_c I ⎦ ⎣Δy_c⎦ = ⎣r_c                      ⎦
+//! ```
+//!
+//! Each eliminated 2×2 block [a, −1; −1, −δ_c] has one positive and one
+//! negative eigenvalue, so the full matrix has the inertia IPOPT asks for
+//! (n + m_d positive, m_c + m_d negative, none zero) exactly when the
+//! reduced one has n positive and m_c negative eigenvalues. The reduced
+//! matrix is factored by clarabel's QDLDL: its AMD ordering and symbolic
+//! analysis once per problem, a numeric refactorization per trial δ_w,
+//! the inertia read from the signs of D. QDLDL does not pivot; δ_c > 0
+//! keeps every trial matrix quasi-definite once δ_w has made the Hessian
+//! block positive definite on the constraints' null space.
+
+use clarabel::algebra::CscMatrix;
+use clarabel::qdldl::{QDLDLFactorisation, QDLDLSettings};
+
+use super::sparse::Sparse;
+
+/// The constraint block's regularization δ_c = 10⁻⁸ μ^{1/4} (IPOPT's value
+/// for a singular Jacobian, here on every factorization).
+fn delta_c(mu: f64) -> f64 {
+    1e-8 * mu.powf(0.25)
+}
+
+/// IPOPT's inertia-correction constants.
+const DELTA_W_FIRST: f64 = 1e-4;
+const DELTA_W_MIN: f64 = 1e-20;
+const DELTA_W_MAX: f64 = 1e40;
+const DELTA_W_DECREASE: f64 = 1.0 / 3.0;
+const DELTA_W_INCREASE: f64 = 8.0;
+const DELTA_W_FIRST_INCREASE: f64 = 100.0;
+
+/// The right-hand side of a step: per variable, per slack and per
+/// constraint row (equality or inequality, in the problem's order).
+#[derive(Debug, Clone)]
+pub(super) struct Rhs {
+    pub(super) x: Vec<f64>,
+    pub(super) s: Vec<f64>,
+    pub(super) rows: Vec<f64>,
+}
+
+/// A step: Δx, Δs and Δy per constraint row (0 for an ignored row).
+#[derive(Debug, Clone)]
+pub(super) struct Step {
+    pub(super) x: Vec<f64>,
+    pub(super) s: Vec<f64>,
+    pub(super) y: Vec<f64>,
+}
+
+/// Where each contribution lands among the reduced matrix's entries.
+#[derive(Debug)]
+struct Slots {
+    /// Per Hessian entry (in `Sparse` order).
+    hessian: Vec<usize>,
+    /// Per equality row, per entry of its Jacobian row.
+    equality: Vec<Vec<usize>>,
+    /// Per inequality row, per pair a ≤ b of its Jacobian row's entries
+    /// (row-major over the upper triangle of the pair table).
+    pairs: Vec<Vec<usize>>,
+    /// The diagonal entries of the x block and of the constraint block.
+    x_diagonal: Vec<usize>,
+    c_diagonal: Vec<usize>,
+}
+
+/// The reduced KKT matrix of one problem, its pattern fixed, and its
+/// factorization.
+pub(super) struct Kkt {
+    n: usize,
+    equalities: Vec<usize>,
+    inequalities: Vec<usize>,
+    matrix: CscMatrix<f64>,
+    slots: Slots,
+    factor: QDLDLFactorisation<f64>,
+    every_entry: Vec<usize>,
+    /// a = Σ_s + δ_w and D = a/(1 + a δ_c) of each inequality row.
+    a: Vec<f64>,
+    d: Vec<f64>,
+    delta_c: f64,
+    /// δ_w of the last factorization that had the right inertia.
+    last_delta_w: f64,
+}
+
+/// The upper-triangular pattern of the reduced matrix: a sorted, unique
+/// list of (column, row) with row ≤ column.
+struct Pattern(Vec<(usize, usize)>);
+
+impl Pattern {
+    fn position(&self, i: usize, j: usize) -> usize {
+        let key = (i.max(j), i.min(j));
+        self.0.binary_search(&key).expect("in the pattern")
+    }
+}
+
+impl Kkt {
+    /// The matrix of a problem with `n` variables, the Hessian's and the
+    /// Jacobian's patterns, and its rows split into equalities and
+    /// inequalities (each a list of Jacobian rows).
+    pub(super) fn new(
+        n: usize,
+        hessian: &Sparse,
+        jacobian: &Sparse,
+        equalities: Vec<usize>,
+        inequalities: Vec<usize>,
+    ) -> Result<Self, String> {
+        let m_c = equalities.len();
+        let mut entries: Vec<(usize, usize)> = (0..n + m_c).map(|i| (i, i)).collect();
+        for r in 0..hessian.rows() {
+            entries.extend(hessian.row(r).0.iter().map(|&c| (r.max(c), r.min(c))));
+        }
+        for (i, &r) in equalities.iter().enumerate() {
+            entries.extend(jacobian.row(r).0.iter().map(|&c| (n + i, c)));
+        }
+        for &r in &inequalities {
+            let columns = jacobian.row(r).0;
+            for (a, &ca) in columns.iter().enumerate() {
+                entries.extend(columns[a..].iter().map(|&cb| (ca.max(cb), ca.min(cb))));
+            }
+        }
+        entries.sort_unstable();
+        entries.dedup();
+        let pattern = Pattern(entries);
+        let slots = Slots {
+            hessian: (0..hessian.rows())
+                .flat_map(|r| hessian.row(r).0.iter().map(move |&c| (r, c)))
+                .map(|(r, c)| pattern.position(r, c))
+                .collect(),
+            equality: equalities
+                .iter()
+                .enumerate()
+                .map(|(i, &r)| {
+                    let columns = jacobian.row(r).0;
+                    columns
+                        .iter()
+                        .map(|&c| pattern.position(n + i, c))
+                        .collect()
+                })
+                .collect(),
+            pairs: inequalities
+                .iter()
+                .map(|&r| {
+                    let columns = jacobian.row(r).0;
+                    let mut slots = Vec::new();
+                    for (a, &ca) in columns.iter().enumerate() {
+                        slots.extend(columns[a..].iter().map(|&cb| pattern.position(ca, cb)));
+                    }
+                    slots
+                })
+                .collect(),
+            x_diagonal: (0..n).map(|i| pattern.position(i, i)).collect(),
+            c_diagonal: (n..n + m_c).map(|i| pattern.position(i, i)).collect(),
+        };
+        let dim = n + m_c;
+        let mut colptr = vec![0; dim + 1];
+        for &(column, _) in &pattern.0 {
+            colptr[column + 1] += 1;
+        }
+        for j in 0..dim {
+            colptr[j + 1] += colptr[j];
+        }
+        let rowval = pattern.0.iter().map(|&(_, row)| row).collect();
+        let nnz = pattern.0.len();
+        let matrix = CscMatrix::new(dim, dim, colptr, rowval, vec![1.0; nnz]);
+        let settings = QDLDLSettings {
+            logical: true,
+            regularize_enable: false,
+            ..QDLDLSettings::default()
+        };
+        let factor = QDLDLFactorisation::new(&matrix, Some(settings))
+            .map_err(|e| format!("the KKT matrix's symbolic factorization: {e}"))?;
+        let m_d = inequalities.len();
+        Ok(Kkt {
+            n,
+            equalities,
+            inequalities,
+            matrix,
+            slots,
+            factor,
+            every_entry: (0..nnz).collect(),
+            a: vec![0.0; m_d],
+            d: vec![0.0; m_d],
+            delta_c: 0.0,
+            last_delta_w: 0.0,
+        })
+    }
+
+    /// Writes the reduced matrix for the given δ_w into `self.matrix`.
+    fn assemble(
+        &mut self,
+        hessian: &Sparse,
+        jacobian: &Sparse,
+        sigma_x: &[f64],
+        sigma_s: &[f64],
+        delta_w: f64,
+    ) {
+        let values = &mut self.matrix.nzval;
+        values.fill(0.0);
+        let mut at = 0;
+        for r in 0..hessian.rows() {
+            for &v in hessian.row(r).1 {
+                values[self.slots.hessian[at]] += v;
+                at += 1;
+            }
+        }
+        for (slot, sigma) in self.slots.x_diagonal.iter().zip(sigma_x) {
+            values[*slot] += sigma + delta_w;
+        }
+        for &slot in &self.slots.c_diagonal {
+            values[slot] -= self.delta_c;
+        }
+        for (slots, &r) in self.slots.equality.iter().zip(&self.equalities) {
+            for (&slot, &v) in slots.iter().zip(jacobian.row(r).1) {
+                values[slot] += v;
+            }
+        }
+        for (j, (slots, &r)) in self.slots.pairs.iter().zip(&self.inequalities).enumerate() {
+            let a = sigma_s[j] + delta_w;
+            let d = a / (1.0 + a * self.delta_c);
+            self.a[j] = a;
+            self.d[j] = d;
+            let row = jacobian.row(r).1;
+            let mut slot = slots.iter();
+            for (i, &va) in row.iter().enumerate() {
+                for &vb in &row[i..] {
+                    values[*slot.next().expect("one slot per pair")] += d * va * vb;
+                }
+            }
+        }
+    }
+
+    /// Factors the matrix at δ_w: whether it has the inertia (n, m_c, 0).
+    fn factor_has_inertia(&mut self) -> bool {
+        self.factor
+            .update_values(&self.every_entry, &self.matrix.nzval);
+        match self.factor.refactor() {
+            Ok(()) => {
+                self.factor.positive_inertia() == self.n
+                    && self.factor.D.iter().all(|d| d.is_finite())
+            }
+            Err(_) => false,
+        }
+    }
+
+    /// Factors the KKT matrix at the barrier parameter μ, correcting its
+    /// inertia (IPOPT's Algorithm IC): δ_w = 0 first; else from the last
+    /// correction's δ_w/3 (or 10⁻⁴ when there was none), multiplied by 8
+    /// (by 100 the first time) until the inertia is right. Returns the δ_w
+    /// taken.
+    pub(super) fn factor(
+        &mut self,
+        hessian: &Sparse,
+        jacobian: &Sparse,
+        sigma_x: &[f64],
+        sigma_s: &[f64],
+        mu: f64,
+    ) -> Result<f64, String> {
+        self.delta_c = delta_c(mu);
+        self.assemble(hessian, jacobian, sigma_x, sigma_s, 0.0);
+        if self.factor_has_inertia() {
+            return Ok(0.0);
+        }
+        let (mut delta_w, increase) = if self.last_delta_w == 0.0 {
+            (DELTA_W_FIRST, DELTA_W_FIRST_INCREASE)
+        } else {
+            (
+                (DELTA_W_DECREASE * self.last_delta_w).max(DELTA_W_MIN),
+                DELTA_W_INCREASE,
+            )
+        };
+        while delta_w <= DELTA_W_MAX {
+            self.assemble(hessian, jacobian, sigma_x, sigma_s, delta_w);
+            if self.factor_has_inertia() {
+                self.last_delta_w = delta_w;
+                return Ok(delta_w);
+            }
+            delta_w *= increase;
+        }
+        Err(format!(
+            "no δ_w up to {DELTA_W_MAX:e} gives the KKT matrix the right inertia"
+        ))
+    }
+
+    /// y = K v for the reduced matrix (symmetric, upper triangle stored).
+    fn times(&self, v: &[f64], out: &mut [f64]) {
+        out.fill(0.0);
+        let m = &self.matrix;
+        for j in 0..m.n {
+            for k in m.colptr[j]..m.colptr[j + 1] {
+                let (i, a) = (m.rowval[k], m.nzval[k]);
+                out[i] += a * v[j];
+                if i != j {
+                    out[j] += a * v[i];
+                }
+            }
+        }
+    }
+
+    /// Solves the reduced system K v = b with one step of iterative
+    /// refinement.
+    fn solve_reduced(&mut self, b: &[f64]) -> Vec<f64> {
+        let mut v = b.to_vec();
+        self.factor.solve(&mut v);
+        let mut residual = vec![0.0; b.len()];
+        self.times(&v, &mut residual);
+        for (r, bi) in residual.iter_mut().zip(b) {
+            *r = bi - *r;
+        }
+        self.factor.solve(&mut residual);
+        for (vi, r) in v.iter_mut().zip(&residual) {
+            *vi += r;
+        }
+        v
+    }
+
+    /// The step for `rhs` with the last factorization.
+    pub(super) fn solve(&mut self, jacobian: &Sparse, rhs: &Rhs) -> Step {
+        let n = self.n;
+        let mut b = vec![0.0; n + self.equalities.len()];
+        b[..n].copy_from_slice(&rhs.x);
+        for (j, &r) in self.inequalities.iter().enumerate() {
+            let t = self.d[j] * (rhs.rows[r] + rhs.s[j] / self.a[j]);
+            let (columns, values) = jacobian.row(r);
+            for (&c, v) in columns.iter().zip(values) {
+                b[c] += v * t;
+            }
+        }
+        for (i, &r) in self.equalities.iter().enumerate() {
+            b[n + i] = rhs.rows[r];
+        }
+        let v = self.solve_reduced(&b);
+        let mut y = vec![0.0; rhs.rows.len()];
+        for (i, &r) in self.equalities.iter().enumerate() {
+            y[r] = v[n + i];
+        }
+        let x = v[..n].to_vec();
+        let mut s = vec![0.0; self.inequalities.len()];
+        for (j, &r) in self.inequalities.iter().enumerate() {
+            let a = self.a[j];
+            y[r] = self.d[j] * (jacobian.row_dot(r, &x) - rhs.rows[r] - rhs.s[j] / a);
+            s[j] = (rhs.s[j] + y[r]) / a;
+        }
+        Step { x, s, y }
+    }
+}
