@@ -22,6 +22,14 @@ const S_PHI: f64 = 2.3;
 const ETA_PHI: f64 = 1e-8;
 const KAPPA_SOC: f64 = 0.99;
 const MAX_SOC: usize = 4;
+/// A step below this relative size is taken whole, without the filter
+/// (Wächter & Biegler 2006, §3.9: it is round-off, not progress).
+const TINY_STEP: f64 = 10.0 * f64::EPSILON;
+/// Where the line search cannot go on, a point whose optimality error is
+/// at most this and whose rows hold to the feasibility tolerance is a
+/// solution at the precision the arithmetic allows (IPOPT's "acceptable
+/// level"), not a case for the restoration phase.
+const ACCEPTABLE_TOLERANCE: f64 = 1e-6;
 
 /// Solves `nlp` from `start`.
 pub fn solve<N: Nlp>(nlp: &N, start: Start, options: &Options) -> Solution {
@@ -557,7 +565,7 @@ impl<'a, N: Nlp> Ipm<'a, N> {
                 return self.finish(it, Some(values), Status::Failed(message));
             }
             let rhs = self.rhs(&it, &values.e);
-            let step = self.kkt.solve(&self.jacobian, &rhs);
+            let step = self.kkt.solve(&rhs);
             match self.line_search(&it, &values, &rhs, step, tau, theta_min) {
                 Some(accepted) => {
                     let alpha_z = Self::dual_fraction(
@@ -577,6 +585,9 @@ impl<'a, N: Nlp> Ipm<'a, N> {
                     it.p = accepted.p;
                     values = accepted.values;
                     self.safeguard(&mut it);
+                }
+                None if self.acceptable_point(&it, &values) => {
+                    return self.finish(it, Some(values), Status::Optimal);
                 }
                 None if restoring => {
                     return self.finish(
@@ -612,6 +623,20 @@ impl<'a, N: Nlp> Ipm<'a, N> {
             }
             self.differentiate(&it.p[..self.layout.n]);
         }
+    }
+
+    /// Whether `it` solves the problem to [`ACCEPTABLE_TOLERANCE`].
+    fn acceptable_point(&self, it: &Iterate, values: &Values) -> bool {
+        let violation = values.e.iter().fold(0.0f64, |m, e| m.max(e.abs()));
+        violation <= self.options.feasibility_tolerance
+            && self.error(it, values, 0.0) <= ACCEPTABLE_TOLERANCE
+    }
+
+    /// Whether every entry of Δp is below [`TINY_STEP`] relative to p.
+    fn tiny(p: &[f64], dp: &[f64]) -> bool {
+        p.iter()
+            .zip(dp)
+            .all(|(v, d)| d.abs() <= TINY_STEP * (1.0 + v.abs()))
     }
 
     /// The iterate at p after restoration: y = 0, bound multipliers
@@ -713,6 +738,19 @@ impl<'a, N: Nlp> Ipm<'a, N> {
         let (theta, phi) = (values.theta, self.layout.barrier(values.f, &it.p, self.mu));
         let alpha_max = self.primal_fraction(&it.p, &dp, tau);
         let alpha_min = Self::min_step(theta, slope, theta_min);
+        if Self::tiny(&it.p, &dp) {
+            let trial = Self::moved(&it.p, &dp, alpha_max);
+            let trial_values = self.values(&trial)?;
+            let (dzl, dzu) = self.multiplier_steps(it, &dp);
+            return Some(Accepted {
+                p: trial,
+                values: trial_values,
+                alpha: alpha_max,
+                step,
+                dzl,
+                dzu,
+            });
+        }
         let mut alpha = alpha_max;
         let mut first = true;
         while alpha >= alpha_min {
@@ -786,7 +824,7 @@ impl<'a, N: Nlp> Ipm<'a, N> {
                 rows: soc.iter().map(|v| -v).collect(),
                 ..rhs.clone()
             };
-            let step = self.kkt.solve(&self.jacobian, &corrected);
+            let step = self.kkt.solve(&corrected);
             let dp = Self::primal(&step);
             let alpha_soc = self.primal_fraction(&it.p, &dp, tau);
             let p = Self::moved(&it.p, &dp, alpha_soc);

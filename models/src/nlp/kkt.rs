@@ -12,23 +12,31 @@
 //! ```
 //!
 //! The slack rows and columns are eliminated exactly: with a = Σ_s + δ_w
-//! and D = a/(1 + a δ_c) (per inequality row),
-//! Δy_d = D (J_d Δx − r_d − r_s/a) and Δs = (r_s + Δy_d)/a, which leaves
+//! (per inequality row), Δs = (r_s + Δy_d)/a, which leaves
 //!
 //! ```text
-//! ⎡ W + Σ_x + δ_w I + J_dᵀ D J_d   J_cᵀ   ⎤ ⎡Δx  ⎤   ⎡r_x + J_dᵀ D (r_d + r_s/a)⎤
-//! ⎣ J_c                            −δ_c I ⎦ ⎣Δy_c⎦ = ⎣r_c                      ⎦
+//! ⎡ W + Σ_x + δ_w I   J_cᵀ     J_dᵀ          ⎤ ⎡Δx  ⎤   ⎡r_x        ⎤
+//! ⎢ J_c               −δ_c I   0             ⎥ ⎢Δy_c⎥ = ⎢r_c        ⎥
+//! ⎣ J_d               0        −(1/a + δ_c) I⎦ ⎣Δy_d⎦   ⎣r_d + r_s/a⎦
 //! ```
 //!
-//! Each eliminated 2×2 block [a, −1; −1, −δ_c] has one positive and one
-//! negative eigenvalue, so the full matrix has the inertia IPOPT asks for
-//! (n + m_d positive, m_c + m_d negative, none zero) exactly when the
-//! reduced one has n positive and m_c negative eigenvalues. The reduced
-//! matrix is factored by clarabel's QDLDL: its AMD ordering and symbolic
-//! analysis once per problem, a numeric refactorization per trial δ_w,
-//! the inertia read from the signs of D. QDLDL does not pivot; δ_c > 0
-//! keeps every trial matrix quasi-definite once δ_w has made the Hessian
-//! block positive definite on the constraints' null space.
+//! The inequality rows stay in the matrix rather than being condensed into
+//! the Hessian block as J_dᵀ D J_d: near a solution a is of order 1/μ on
+//! the active rows, and the condensed block's entries of that size swamp
+//! W in floating point (a KKT residual larger than the right-hand side was
+//! measured on the UR16e plan at μ ~ 10⁻⁹). Kept as rows, an active
+//! inequality has a diagonal near −δ_c, like an equality, and an inactive
+//! one a large negative diagonal that decouples it.
+//!
+//! Each eliminated slack block a > 0 is one positive eigenvalue, so the
+//! full matrix has the inertia IPOPT asks for (n + m_d positive,
+//! m_c + m_d negative, none zero) exactly when this one has n positive and
+//! m_c + m_d negative eigenvalues. It is factored by clarabel's QDLDL: its
+//! AMD ordering and symbolic analysis once per problem, a numeric
+//! refactorization per trial δ_w, the inertia read from the signs of D.
+//! QDLDL does not pivot; δ_c > 0 keeps every trial matrix quasi-definite
+//! once δ_w has made the Hessian block positive definite on the
+//! constraints' null space.
 
 use clarabel::algebra::CscMatrix;
 use clarabel::qdldl::{QDLDLFactorisation, QDLDLSettings};
@@ -71,11 +79,9 @@ pub(super) struct Step {
 struct Slots {
     /// Per Hessian entry (in `Sparse` order).
     hessian: Vec<usize>,
-    /// Per equality row, per entry of its Jacobian row.
-    equality: Vec<Vec<usize>>,
-    /// Per inequality row, per pair a ≤ b of its Jacobian row's entries
-    /// (row-major over the upper triangle of the pair table).
-    pairs: Vec<Vec<usize>>,
+    /// Per constraint row of the matrix (equalities, then inequalities),
+    /// per entry of its Jacobian row.
+    rows: Vec<Vec<usize>>,
     /// The diagonal entries of the x block and of the constraint block.
     x_diagonal: Vec<usize>,
     c_diagonal: Vec<usize>,
@@ -91,9 +97,8 @@ pub(super) struct Kkt {
     slots: Slots,
     factor: QDLDLFactorisation<f64>,
     every_entry: Vec<usize>,
-    /// a = Σ_s + δ_w and D = a/(1 + a δ_c) of each inequality row.
+    /// a = Σ_s + δ_w of each inequality row.
     a: Vec<f64>,
-    d: Vec<f64>,
     delta_c: f64,
     /// δ_w of the last factorization that had the right inertia.
     last_delta_w: f64,
@@ -121,19 +126,15 @@ impl Kkt {
         equalities: Vec<usize>,
         inequalities: Vec<usize>,
     ) -> Result<Self, String> {
-        let m_c = equalities.len();
-        let mut entries: Vec<(usize, usize)> = (0..n + m_c).map(|i| (i, i)).collect();
+        let (m_c, m_d) = (equalities.len(), inequalities.len());
+        let dim = n + m_c + m_d;
+        let matrix_rows: Vec<usize> = equalities.iter().chain(&inequalities).copied().collect();
+        let mut entries: Vec<(usize, usize)> = (0..dim).map(|i| (i, i)).collect();
         for r in 0..hessian.rows() {
             entries.extend(hessian.row(r).0.iter().map(|&c| (r.max(c), r.min(c))));
         }
-        for (i, &r) in equalities.iter().enumerate() {
+        for (i, &r) in matrix_rows.iter().enumerate() {
             entries.extend(jacobian.row(r).0.iter().map(|&c| (n + i, c)));
-        }
-        for &r in &inequalities {
-            let columns = jacobian.row(r).0;
-            for (a, &ca) in columns.iter().enumerate() {
-                entries.extend(columns[a..].iter().map(|&cb| (ca.max(cb), ca.min(cb))));
-            }
         }
         entries.sort_unstable();
         entries.dedup();
@@ -143,7 +144,7 @@ impl Kkt {
                 .flat_map(|r| hessian.row(r).0.iter().map(move |&c| (r, c)))
                 .map(|(r, c)| pattern.position(r, c))
                 .collect(),
-            equality: equalities
+            rows: matrix_rows
                 .iter()
                 .enumerate()
                 .map(|(i, &r)| {
@@ -154,21 +155,9 @@ impl Kkt {
                         .collect()
                 })
                 .collect(),
-            pairs: inequalities
-                .iter()
-                .map(|&r| {
-                    let columns = jacobian.row(r).0;
-                    let mut slots = Vec::new();
-                    for (a, &ca) in columns.iter().enumerate() {
-                        slots.extend(columns[a..].iter().map(|&cb| pattern.position(ca, cb)));
-                    }
-                    slots
-                })
-                .collect(),
             x_diagonal: (0..n).map(|i| pattern.position(i, i)).collect(),
-            c_diagonal: (n..n + m_c).map(|i| pattern.position(i, i)).collect(),
+            c_diagonal: (n..dim).map(|i| pattern.position(i, i)).collect(),
         };
-        let dim = n + m_c;
         let mut colptr = vec![0; dim + 1];
         for &(column, _) in &pattern.0 {
             colptr[column + 1] += 1;
@@ -186,7 +175,6 @@ impl Kkt {
         };
         let factor = QDLDLFactorisation::new(&matrix, Some(settings))
             .map_err(|e| format!("the KKT matrix's symbolic factorization: {e}"))?;
-        let m_d = inequalities.len();
         Ok(Kkt {
             n,
             equalities,
@@ -196,7 +184,6 @@ impl Kkt {
             factor,
             every_entry: (0..nnz).collect(),
             a: vec![0.0; m_d],
-            d: vec![0.0; m_d],
             delta_c: 0.0,
             last_delta_w: 0.0,
         })
@@ -226,22 +213,15 @@ impl Kkt {
         for &slot in &self.slots.c_diagonal {
             values[slot] -= self.delta_c;
         }
-        for (slots, &r) in self.slots.equality.iter().zip(&self.equalities) {
+        let m_c = self.equalities.len();
+        for (j, a) in self.a.iter_mut().enumerate() {
+            *a = sigma_s[j] + delta_w;
+            values[self.slots.c_diagonal[m_c + j]] -= 1.0 / *a;
+        }
+        let rows = self.equalities.iter().chain(&self.inequalities);
+        for (slots, &r) in self.slots.rows.iter().zip(rows) {
             for (&slot, &v) in slots.iter().zip(jacobian.row(r).1) {
                 values[slot] += v;
-            }
-        }
-        for (j, (slots, &r)) in self.slots.pairs.iter().zip(&self.inequalities).enumerate() {
-            let a = sigma_s[j] + delta_w;
-            let d = a / (1.0 + a * self.delta_c);
-            self.a[j] = a;
-            self.d[j] = d;
-            let row = jacobian.row(r).1;
-            let mut slot = slots.iter();
-            for (i, &va) in row.iter().enumerate() {
-                for &vb in &row[i..] {
-                    values[*slot.next().expect("one slot per pair")] += d * va * vb;
-                }
             }
         }
     }
@@ -331,32 +311,33 @@ impl Kkt {
     }
 
     /// The step for `rhs` with the last factorization.
-    pub(super) fn solve(&mut self, jacobian: &Sparse, rhs: &Rhs) -> Step {
+    pub(super) fn solve(&mut self, rhs: &Rhs) -> Step {
         let n = self.n;
-        let mut b = vec![0.0; n + self.equalities.len()];
-        b[..n].copy_from_slice(&rhs.x);
-        for (j, &r) in self.inequalities.iter().enumerate() {
-            let t = self.d[j] * (rhs.rows[r] + rhs.s[j] / self.a[j]);
-            let (columns, values) = jacobian.row(r);
-            for (&c, v) in columns.iter().zip(values) {
-                b[c] += v * t;
-            }
-        }
-        for (i, &r) in self.equalities.iter().enumerate() {
-            b[n + i] = rhs.rows[r];
-        }
+        let mut b = rhs.x.clone();
+        b.extend(self.equalities.iter().map(|&r| rhs.rows[r]));
+        b.extend(
+            self.inequalities
+                .iter()
+                .zip(&rhs.s)
+                .zip(&self.a)
+                .map(|((&r, rs), a)| rhs.rows[r] + rs / a),
+        );
         let v = self.solve_reduced(&b);
         let mut y = vec![0.0; rhs.rows.len()];
-        for (i, &r) in self.equalities.iter().enumerate() {
+        for (i, &r) in self.equalities.iter().chain(&self.inequalities).enumerate() {
             y[r] = v[n + i];
         }
-        let x = v[..n].to_vec();
-        let mut s = vec![0.0; self.inequalities.len()];
-        for (j, &r) in self.inequalities.iter().enumerate() {
-            let a = self.a[j];
-            y[r] = self.d[j] * (jacobian.row_dot(r, &x) - rhs.rows[r] - rhs.s[j] / a);
-            s[j] = (rhs.s[j] + y[r]) / a;
+        let s = self
+            .inequalities
+            .iter()
+            .zip(&rhs.s)
+            .zip(&self.a)
+            .map(|((&r, rs), a)| (rs + y[r]) / a)
+            .collect();
+        Step {
+            x: v[..n].to_vec(),
+            s,
+            y,
         }
-        Step { x, s, y }
     }
 }

@@ -59,12 +59,6 @@ impl Sparse {
         (&self.columns[range.clone()], &self.values[range])
     }
 
-    /// Row r times v.
-    pub(super) fn row_dot(&self, r: usize, v: &[f64]) -> f64 {
-        let (columns, values) = self.row(r);
-        columns.iter().zip(values).map(|(&c, a)| a * v[c]).sum()
-    }
-
     /// out += Aᵀ y.
     pub(super) fn add_transpose_times(&self, y: &[f64], out: &mut [f64]) {
         for (r, &yr) in y.iter().enumerate() {

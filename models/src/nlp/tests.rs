@@ -212,14 +212,11 @@ fn an_indefinite_hessian_is_regularized_into_a_descent_step() {
     assert_eq!(delta_w, 1.0);
     let mut g = [0.0];
     nlp.gradient(&x, &mut g);
-    let step = kkt.solve(
-        &jacobian,
-        &Rhs {
-            x: vec![-g[0]],
-            s: vec![],
-            rows: vec![],
-        },
-    );
+    let step = kkt.solve(&Rhs {
+        x: vec![-g[0]],
+        s: vec![],
+        rows: vec![],
+    });
     assert!(
         (step.x[0] - (-g[0] / (-0.97 + 1.0))).abs() < 1e-12,
         "{:?}",
@@ -269,7 +266,7 @@ fn the_reduced_kkt_step_solves_the_full_system_with_slacks() {
         s: vec![-0.4],
         rows: vec![0.25, -0.5],
     };
-    let step = kkt.solve(&jacobian, &rhs);
+    let step = kkt.solve(&rhs);
     // The unreduced matrix over (x, s, y_eq, y_ineq).
     let delta_c = 1e-8 * mu.powf(0.25);
     let mut k = DMatrix::<f64>::zeros(8, 8);
