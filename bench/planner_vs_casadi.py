@@ -11,11 +11,14 @@ Its problem is solved twice:
 (a) by settle: `PATH plan SCENARIO --json`, run 3 times; its "solve_time_s"
     (best of 3), "tf_s", "iterations", "max_violation" and "status". PATH is
     --scenario-bin, by default target/release/scenario in the repository.
-    settle's solve time covers the whole `scp::solve` call, its check of the
-    solution on 500 samples between the knots included.
+    settle's solve time covers the whole `solve` call (models/src/planning/
+    solver.rs): every solve, the refinement's included, and the checks on
+    500 samples between the knots; its first round ("rounds"[0]) is the
+    transcription's optimum with the limits at the knots only, the problem
+    IPOPT solves here.
 (b) by IPOPT through CasADi's nlpsol (SX expressions, exact Hessian, IPOPT's
     default options and linear solver, MUMPS) on the transcription settle
-    makes (models/src/planning/task.rs, arm.rs, workcell.rs, scp.rs):
+    makes (models/src/planning/task.rs, arm.rs, workcell.rs, transcription.rs):
     - N + 1 Chebyshev–Lobatto knots ζ_k = −cos(kπ/N), the barycentric
       differentiation matrix D and the Clenshaw–Curtis weights w_k
       (chebyshev.rs);
@@ -263,7 +266,7 @@ def clenshaw_curtis(n: int) -> np.ndarray:
 
 
 def smoothstep7(tau: np.ndarray) -> list:
-    """[s, s′, s″, s‴] of s(τ) = 35τ⁴ − 84τ⁵ + 70τ⁶ − 20τ⁷ (scp.rs)."""
+    """[s, s′, s″, s‴] of s(τ) = 35τ⁴ − 84τ⁵ + 70τ⁶ − 20τ⁷ (transcription.rs)."""
     t = np.clip(tau, 0.0, 1.0)
     t2, t3 = t * t, t * t * t
     return [
@@ -431,7 +434,7 @@ def settle_excess(task: Task, pairs: list, knot: Knot):
     return ca.mmax(ca.vertcat(*excess))
 
 
-# --- The transcription (models/src/planning/scp.rs) -------------------------
+# --- The transcription (models/src/planning/transcription.rs) ---------------
 
 
 class Transcription:
@@ -524,7 +527,7 @@ class Transcription:
 
     def violations(self, z: np.ndarray) -> dict:
         """The largest violations at the knots and between them, as settle's
-        Report computes them (scp.rs `violations`, `between_knots`)."""
+        Report computes them (transcription.rs `violations`, `between_knots`)."""
         states, controls, tf = self.split(z)
         rates = self.grid.differentiation @ states
         at_knots = max(
@@ -611,6 +614,7 @@ def solve_settle(binary: Path, scenario: Path) -> dict:
         "iterations": best["iterations"],
         "solve_time_s": best["solve_time_s"],
         "solve_times_s": [run["solve_time_s"] for run in runs],
+        "rounds": best["rounds"],
         "violation": {
             "at_knots": best["violation_at_knots"],
             "between_knots": best["violation_between_knots"],
@@ -630,6 +634,8 @@ def summary(scenario: Path, settle: dict, casadi: dict) -> dict:
         "settle": settle,
         "casadi": casadi,
         "tf_relative_difference": (casadi["tf_s"] - settle["tf_s"]) / settle["tf_s"],
+        "first_round_tf_relative_difference": (casadi["tf_s"] - settle["rounds"][0]["tf_s"])
+        / settle["rounds"][0]["tf_s"],
         "ratio": ratio,
         "target": {
             "settle_max_s": SETTLE_TARGET_S,
@@ -658,7 +664,7 @@ def table(result: dict) -> str:
     header = ("solver", "status", "t_f [s]", "iterations", "solve [s]", "own [s]", "violation", "ratio")
     rows = [
         header,
-        table_row("settle (SCP, clarabel)", settle, settle["solve_time_s"], 1.0),
+        table_row("settle (interior point)", settle, settle["solve_time_s"], 1.0),
         table_row("CasADi + IPOPT", casadi, casadi["own_time_s"], result["ratio"]),
     ]
     widths = [max(len(r[i]) for r in rows) for i in range(len(header))]
@@ -677,7 +683,11 @@ def table(result: dict) -> str:
         ),
         "violation: the largest at and between the knots, a fraction of each constraint's scale",
         "ratio: CasADi's solve time / settle's",
-        f"t_f: (CasADi − settle)/settle = {result['tf_relative_difference']:+.2e}",
+        (
+            f"t_f: (CasADi − settle)/settle = {result['tf_relative_difference']:+.2e};"
+            f" against settle's first solve ({len(settle['rounds'])} in all, limits at the knots only)"
+            f" {result['first_round_tf_relative_difference']:+.2e}"
+        ),
         f"target, settle ≤ {SETTLE_TARGET_S * 1e3:.0f} ms and faster than CasADi: {met}",
     ]
     return "\n".join(lines)

@@ -1,8 +1,9 @@
 //! Solve time of the time-optimal planner (seed ch. 5): the wafer robot's
 //! test cases 1 and 2 and the UR16e around its obstacle (the numbers of
 //! `models::planning::examples`, the bundled `scenarios/plan_*.toml`), each
-//! from the straight-line guess with t_f = 10 s, and wafer case 1 warm
-//! started from its own solution. The seed reports 0.6 s (case 1) and
+//! from the straight-line guess with t_f = 10 s, and a warm re-plan of
+//! wafer case 1: its goal moved by 1 % of the travel, started from the
+//! original solution and its multipliers. The seed reports 0.6 s (case 1) and
 //! 0.9 s (case 2) with CasADi + IPOPT for its own geometry, after a 2.6 s
 //! one-time initialization of the automatic differentiation (which this
 //! planner does not need).
@@ -51,9 +52,19 @@ fn planning(c: &mut Criterion) {
         .unwrap();
     let options = example.task.options();
     let previous = solve(&problem, Guess::StraightLine { tf_s: 10.0 }, &options).unwrap();
-    group.bench_function("wafer_case1_n30_warm", |b| {
+    let moved: Vec<f64> = example
+        .from
+        .iter()
+        .zip(&example.to)
+        .map(|(from, to)| to + 0.01 * (to - from))
+        .collect();
+    let replan = example
+        .task
+        .problem(&example.robot, example.tool_m, &example.from, &moved)
+        .unwrap();
+    group.bench_function("wafer_case1_n30_warm_goal_moved_1pct", |b| {
         b.iter(|| {
-            solve(black_box(&problem), Guess::Previous(&previous), &options)
+            solve(black_box(&replan), Guess::Previous(&previous), &options)
                 .unwrap()
                 .tf_s
         })

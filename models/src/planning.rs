@@ -9,10 +9,13 @@
 //! and t_f are the unknowns, the dynamics become D X = (t_f/2) F (eq. 5.32;
 //! a [`Model`] states the right-hand side on ζ, which lets the arm hold its
 //! derivatives time-scaled and keep t_f out of the dynamics).
-//! The transcribed problem is solved by sequential convex programming whose
-//! subproblems are QPs/SOCPs for clarabel, with exact Jacobians from
-//! forward-mode dual numbers (num-dual) through [`crate::dynamics`]; the
-//! seed used CasADi and IPOPT for the same transcription.
+//! The transcribed problem is one nonlinear program, solved by the
+//! primal-dual interior-point method of [`crate::nlp`] with the exact
+//! Jacobian and Hessian of the Lagrangian from dual and hyper-dual numbers
+//! (num-dual) through [`crate::dynamics`] (seed §5.3, "Automatic
+//! Differentiation"); the seed used CasADi and IPOPT for the same
+//! transcription. Limits exceeded between the knots are then tightened at
+//! the knots and the problem solved again, warm, until they hold.
 //!
 //! - [`Grid`]: knots (eq. 5.14–5.15), barycentric interpolation
 //!   (5.16–5.21), Clenshaw–Curtis weights (5.26–5.27), the differentiation
@@ -20,9 +23,9 @@
 //! - [`Model`], [`Problem`]: the problem; [`JerkArm`] (eq. 5.34–5.35) the
 //!   arm model with its [`JointLimits`] (velocity, acceleration, jerk,
 //!   torque, torque rate) in a [`Workcell`] of spheres (Fig. 5.1, 5.7).
-//! - [`solve`]: the SCP, from a straight line or a previous [`Solution`]
-//!   ([`Guess`]), with a [`Report`] of iterations, violations at and
-//!   between the knots and time.
+//! - [`solve`]: the planner, from a straight line or a previous
+//!   [`Solution`] ([`Guess`]), with a [`Report`] of iterations, refinement
+//!   rounds, violations at and between the knots and time.
 //! - [`Trajectory`]: the interpolated solution as a
 //!   [`Reference`](crate::Reference).
 //! - [`ArmTask`]: an arm's planning task as a scenario file writes it,
@@ -30,14 +33,14 @@
 //!   seed's §5.4 examples with our numbers.
 //!
 //! ```
-//! use models::planning::{Guess, JerkArm, JointLimits, Problem, ScpOptions, Status, solve};
+//! use models::planning::{Guess, JerkArm, JointLimits, Problem, PlanOptions, Status, solve};
 //!
 //! // A rest-to-rest move of 1 rad of one triple integrator, |q⃛| ≤ 10 rad/s³.
 //! let limits = JointLimits { jerk: Some(vec![10.0]), ..Default::default() };
 //! let mut problem = Problem::new(JerkArm::free(1, limits), 20);
 //! problem.initial_state = vec![Some(0.0), Some(0.0), Some(0.0)];
 //! problem.final_state = vec![Some(1.0), Some(0.0), Some(0.0)];
-//! let solution = solve(&problem, Guess::StraightLine { tf_s: 10.0 }, &ScpOptions::default())
+//! let solution = solve(&problem, Guess::StraightLine { tf_s: 10.0 }, &PlanOptions::default())
 //!     .unwrap();
 //! assert_eq!(solution.report.status, Status::Converged);
 //! // Bang-bang jerk: t_f = (32 Δq / j)^(1/3) = 1.474 s.
@@ -48,10 +51,11 @@ mod arm;
 mod chebyshev;
 pub mod examples;
 mod problem;
-mod program;
-mod scp;
+mod solver;
 mod task;
 mod trajectory;
+mod transcribed;
+mod transcription;
 mod workcell;
 
 #[cfg(test)]
@@ -60,8 +64,8 @@ mod tests;
 pub use arm::{JerkArm, JointLimits};
 pub use chebyshev::Grid;
 pub use problem::{Bound, Model, PathConstraint, Problem};
-pub use scp::{
-    Guess, Iterate, Report, ScpOptions, Solution, SolveError, Status, Violations, solve,
+pub use solver::{
+    Guess, PlanOptions, Report, Round, Solution, SolveError, Status, Violations, solve,
 };
 pub use task::{ArmPlan, ArmTask, Planned, TaskError};
 pub use trajectory::Trajectory;

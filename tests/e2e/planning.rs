@@ -28,18 +28,29 @@ fn plan_json_reports_the_wafer_case_1_solution() {
         "solve_time_s",
         "max_violation",
         "status",
+        "rounds",
     ] {
         assert!(v.get(key).is_some(), "{key} missing from {v}");
     }
     assert_eq!(v["status"], "converged");
-    // The README's figures: 1.704 s in 10 iterations.
+    // The README's figures: 1.707 s in 36 iterations over two solves, the
+    // first to IPOPT's 1.70391 s.
     let tf = v["tf_s"].as_f64().unwrap();
-    assert!((tf / 1.704 - 1.0).abs() < 0.005, "{v}");
-    assert_eq!(v["iterations"].as_u64(), Some(10), "{v}");
-    // At the knots to solver precision; between them within 1 % of a limit
-    // or of the collision margin.
+    assert!((tf / 1.707 - 1.0).abs() < 0.005, "{v}");
+    assert_eq!(v["iterations"].as_u64(), Some(36), "{v}");
+    let rounds = v["rounds"].as_array().unwrap();
+    assert_eq!(rounds.len(), 2, "{v}");
+    let first = rounds[0]["tf_s"].as_f64().unwrap();
+    assert!((first / 1.70391 - 1.0).abs() < 1e-4, "{v}");
+    let per_round: u64 = rounds
+        .iter()
+        .map(|r| r["iterations"].as_u64().unwrap())
+        .sum();
+    assert_eq!(Some(per_round), v["iterations"].as_u64(), "{v}");
+    // At the knots to solver precision; between them within 10⁻³ of a
+    // limit or of the collision margin.
     assert!(v["violation_at_knots"].as_f64().unwrap() < 1e-5, "{v}");
-    assert!(v["max_violation"].as_f64().unwrap() < 0.01, "{v}");
+    assert!(v["max_violation"].as_f64().unwrap() <= 1e-3, "{v}");
     let table = w.scenario(&["plan", "plan_wafer_case1"]);
     assert_exit(&table, 0);
     assert!(
@@ -68,7 +79,7 @@ fn a_planned_wafer_motion_is_tracked_recorded_and_scored() {
     let plan = &resolved["reference"]["planned"];
     assert_eq!(plan["status"], "converged", "{plan}");
     let tf = plan["tf_s"].as_f64().unwrap();
-    assert!((tf / 2.557 - 1.0).abs() < 0.005, "{plan}");
+    assert!((tf / 2.551 - 1.0).abs() < 0.005, "{plan}");
     let scoring: serde_json::Value = serde_json::from_str(&meta["scoring"]).unwrap();
     assert!(
         (scoring["motion_end_s"].as_f64().unwrap() - 0.2 - tf).abs() < 1e-12,

@@ -242,7 +242,9 @@ impl Reference for PlannedReference {
 /// A plan's summary: `{"tf_s", "iterations", "solve_time_s",
 /// "max_violation", "status"}` with the violations at and between the knots
 /// (`"violation_at_knots"`, `"violation_between_knots"`, each a fraction of
-/// its constraint's scale), what `scenario plan --json` prints and a run's
+/// its constraint's scale) and the solves it took (`"rounds"`: the first,
+/// then each refinement, each `{"tf_s", "iterations",
+/// "violation_between_knots"}`), what `scenario plan --json` prints and a run's
 /// metadata records.
 pub fn plan_summary(planned: &Planned) -> serde_json::Value {
     let r = &planned.solution.report;
@@ -254,5 +256,10 @@ pub fn plan_summary(planned: &Planned) -> serde_json::Value {
         "violation_at_knots": r.at_knots.max(),
         "violation_between_knots": r.between_knots.max(),
         "status": r.status.as_str(),
+        "rounds": r.rounds.iter().map(|round| serde_json::json!({
+            "tf_s": round.tf_s,
+            "iterations": round.iterations,
+            "violation_between_knots": round.between_knots,
+        })).collect::<Vec<_>>(),
     })
 }

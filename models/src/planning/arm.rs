@@ -30,25 +30,15 @@ fn half_tf_power<D: Scalar>(tf: D, k: i32) -> D {
     (tf * 0.5).powi(k)
 }
 
-/// `value` with its derivatives dropped: a constant of the linearization.
-fn frozen<D: Scalar>(value: D) -> D {
-    D::from(value.re())
-}
-
 /// The bounds |q^(k)| ≤ limit of every joint for the ζ-scaled values
 /// x̃ = `scaled` of derivative order k = `order` (k = 0: physical values),
 /// written in physical units, q^(k) = x̃/(t_f/2)^k, into `out` (2 per
 /// joint): (±x̃/(t_f/2)^k − limit)/limit, the fraction by which |q^(k)|
 /// exceeds the limit.
 ///
-/// This form, not x̃ ≤ (t_f/2)^k·limit, is what the linearization sees:
-/// the tangent of (t_f/2)^k lies below it (convex), so in the product form
-/// every step may shorten t_f by at most a factor (k − 1)/k — 2/3 for the
-/// jerk — and the plan creeps down from the 10 s guess. In physical units a
-/// step can go as far as the limits allow, which the merit function then
-/// checks. Measured with `scenario plan`: wafer case 2 in 0.66 s instead
-/// of 1.1 s, the UR16e in 0.53 s instead of 1.0 s, case 1 in the same
-/// 0.9 s, each to a slightly shorter t_f.
+/// In this form a row's value is the excess itself, of order one at every
+/// t_f, where x̃ − (t_f/2)^k·limit would shrink with (t_f/2)^k and weigh the
+/// limits of a short plan less than those of a long one.
 fn bounded<D: Scalar>(scaled: &[D], tf: D, order: i32, limits: &[f64], out: &mut [D]) {
     for ((pair, &v), &limit) in out.chunks_mut(2).zip(scaled).zip(limits) {
         let physical = v / half_tf_power(tf, order);
@@ -290,13 +280,13 @@ impl Model for JerkArm {
         cell.constraints(q, &mut values[at..at + cell.len()]);
         at += cell.len();
         if let Some(limit) = self.tcp_acceleration_limit_mps2 {
-            // ‖(t_f/2)² a‖ ≤ (t_f/2)² limit, both sides per its value here.
+            // ‖a‖ ≤ limit in physical units: r = 1, h = (t_f/2)² a over
+            // (t_f/2)² limit.
             let a = self.tcp_acceleration(q, qd, qdd);
             let bound = half_tf_power(tf, 2) * limit;
-            let norm = frozen(bound);
-            values[at] = bound / norm;
+            values[at] = D::one();
             for (v, a) in values[at + 1..].iter_mut().zip(a.iter()) {
-                *v = *a / norm;
+                *v = *a / bound;
             }
         }
     }

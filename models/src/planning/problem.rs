@@ -5,32 +5,7 @@
 
 use crate::dynamics::Scalar;
 
-/// lo ≤ value ≤ hi; ±∞ for a side without a bound.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Bound {
-    /// The lower bound.
-    pub lo: f64,
-    /// The upper bound.
-    pub hi: f64,
-}
-
-impl Bound {
-    /// No bound.
-    pub const FREE: Bound = Bound {
-        lo: f64::NEG_INFINITY,
-        hi: f64::INFINITY,
-    };
-
-    /// lo ≤ value ≤ hi.
-    pub fn between(lo: f64, hi: f64) -> Self {
-        Bound { lo, hi }
-    }
-
-    /// By how much `value` lies outside, as a fraction of `scale`.
-    pub(super) fn excess(&self, value: f64, scale: f64) -> f64 {
-        ((self.lo - value).max(value - self.hi) / scale).max(0.0)
-    }
-}
+pub use crate::nlp::Bound;
 
 /// One group of a model's path constraints, in the order of the values
 /// [`Model::path`] writes. Every value is dimensionless: the model divides
@@ -40,9 +15,9 @@ impl Bound {
 pub enum PathConstraint {
     /// One value g ≤ 0 (seed eq. 5.3).
     NonPositive,
-    /// `dim` + 1 values (r, h₁ … h_dim) with ‖h‖ ≤ r: a magnitude bound,
-    /// kept as a second-order cone in the subproblems (the wafer-centre
-    /// acceleration of seed §5.4).
+    /// `dim` + 1 values (r, h₁ … h_dim) with ‖h‖ ≤ r, r > 0: a magnitude
+    /// bound (the wafer-centre acceleration of seed §5.4), which the
+    /// solver imposes in the smooth form ½(‖h‖² − r²) ≤ 0.
     Ball(usize),
 }
 
@@ -86,7 +61,7 @@ impl PathConstraint {
 /// integrators into dx/dζ = linear in x, u — the time scaling that keeps the
 /// free final time out of the dynamics (the classical time-dilation of
 /// free-final-time problems).
-pub trait Model {
+pub trait Model: Sync {
     /// The dimension n of the state.
     fn states(&self) -> usize;
     /// The dimension m of the control.
@@ -94,8 +69,8 @@ pub trait Model {
     /// dx/dζ = G(x, u, t_f) into `rate` (n values).
     fn rate<D: Scalar>(&self, x: &[D], u: &[D], tf: D, rate: &mut [D]);
     /// Whether G is affine in (x, u, t_f) (a chain of integrators): then
-    /// the collocation constraints are linear and the subproblems impose
-    /// them exactly, with no virtual control. False by default.
+    /// the collocation constraints are linear and add no curvature to the
+    /// Hessian of the Lagrangian. False by default.
     fn affine(&self) -> bool {
         false
     }
@@ -148,8 +123,8 @@ pub struct Problem<M: Model> {
     pub final_time: Bound,
     /// The regularization weight μ (s⁻¹ · s⁻¹ of the scaled control).
     pub regularization: f64,
-    /// The size of each state component: the unit of its trust region and
-    /// of its collocation defects.
+    /// The size of each state component: the unit of its collocation
+    /// defects and of its bounds' margins.
     pub state_scales: Vec<f64>,
     /// The size of each control component.
     pub control_scales: Vec<f64>,

@@ -8,14 +8,14 @@ use serde::{Deserialize, Serialize};
 
 use super::arm::{JerkArm, JointLimits};
 use super::problem::{Bound, Problem};
-use super::scp::{Guess, ScpOptions, Solution, solve};
+use super::solver::{Guess, PlanOptions, Solution, solve};
 use super::trajectory::Trajectory;
 use super::workcell::{Aabb, LinkSphere, Sphere, Workcell};
 use crate::robot::Robot;
 
 /// A time-optimal, rest-to-rest planning task for an arm, planned with
 /// [`JerkArm`]: the transcription's degree, limits, the workcell's spheres
-/// and the SCP's start. Per-joint limits have one entry per joint; a limit
+/// and the solver's start. Per-joint limits have one entry per joint; a limit
 /// left out is no limit.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -59,7 +59,7 @@ pub struct ArmTask {
     /// The spheres that cover the robot's links.
     #[serde(default)]
     pub robot_spheres: Vec<LinkSphere>,
-    /// At most this many SCP iterations.
+    /// At most this many interior-point iterations per solve.
     #[serde(default = "hundred_iterations")]
     pub max_iterations: usize,
 }
@@ -123,9 +123,10 @@ fn limits(
 }
 
 impl ArmTask {
-    /// The SCP options of the task (its iteration limit; the rest default).
-    pub fn options(&self) -> ScpOptions {
-        ScpOptions::default().max_iterations(self.max_iterations)
+    /// The planner's options of the task (its iteration limit; the rest
+    /// default).
+    pub fn options(&self) -> PlanOptions {
+        PlanOptions::default().max_iterations(self.max_iterations)
     }
 
     /// The workcell of `robot` with tool `tool_m` and the task's spheres,
@@ -370,7 +371,7 @@ pub struct Planned {
 pub struct ArmPlan {
     problem: Problem<JerkArm>,
     initial_tf_s: f64,
-    options: ScpOptions,
+    options: PlanOptions,
     planned: OnceLock<Planned>,
 }
 

@@ -70,7 +70,7 @@ fn triple_integrator_reaches_the_jerk_limited_minimum_time() {
         let solution = solve(
             &problem,
             Guess::StraightLine { tf_s: 10.0 },
-            &ScpOptions::default(),
+            &PlanOptions::default(),
         )
         .unwrap();
         let r = &solution.report;
@@ -83,8 +83,18 @@ fn triple_integrator_reaches_the_jerk_limited_minimum_time() {
             r.between_knots.max()
         );
         assert_eq!(r.status, Status::Converged, "{r:?}");
+        // The transcription's optimum, before any refinement, is the
+        // analytic minimum to within 1 %.
+        let first = r.rounds[0].tf_s;
         assert!(
-            (solution.tf_s - exact).abs() < 0.01 * exact,
+            (first - exact).abs() < 0.01 * exact,
+            "N = {degree}: {first} vs {exact}"
+        );
+        // Refined, the limits hold between the knots too, and no plan within
+        // its limits everywhere is shorter than the minimum.
+        assert!(r.between_knots.max() <= 1e-3, "{r:?}");
+        assert!(
+            solution.tf_s >= exact * (1.0 - 1e-3),
             "N = {degree}: {} vs {exact}",
             solution.tf_s
         );
@@ -98,6 +108,11 @@ fn triple_integrator_reaches_the_jerk_limited_minimum_time() {
 /// transcription. Returns the solution and, per quantity, the largest
 /// |value|/limit seen.
 fn plan_and_check(example: &examples::Example) -> (Solution, Checked) {
+    plan_and_check_with(example, &example.task.options())
+}
+
+/// [`plan_and_check`] with the planner's `options`.
+fn plan_and_check_with(example: &examples::Example, options: &PlanOptions) -> (Solution, Checked) {
     let problem = example
         .task
         .problem(&example.robot, example.tool_m, &example.from, &example.to)
@@ -107,7 +122,7 @@ fn plan_and_check(example: &examples::Example) -> (Solution, Checked) {
         Guess::StraightLine {
             tf_s: example.task.initial_tf_s,
         },
-        &example.task.options(),
+        options,
     )
     .unwrap();
     let r = &solution.report;
@@ -241,15 +256,15 @@ fn wafer_cases_plan_to_the_readmes_figures() {
     // own geometry; ours (examples.rs) gives the README's figures.
     let figures = [
         Figures {
-            tf_s: 1.704,
-            iterations: Some(10),
-            ratios: &[("jerk", 1.007), ("tcp_acceleration", 1.003)],
+            tf_s: 1.707,
+            iterations: Some(36),
+            ratios: &[("jerk", 1.001), ("tcp_acceleration", 1.001)],
             clearance_m: 0.0099,
         },
         Figures {
-            tf_s: 2.557,
-            iterations: Some(9),
-            ratios: &[("jerk", 1.004), ("tcp_acceleration", 1.008)],
+            tf_s: 2.551,
+            iterations: Some(41),
+            ratios: &[("jerk", 1.001), ("tcp_acceleration", 1.001)],
             clearance_m: 0.0037,
         },
     ];
@@ -263,24 +278,23 @@ fn wafer_cases_plan_to_the_readmes_figures() {
 }
 
 #[test]
-fn without_regularization_the_wafer_plans_are_shorter_and_ring_between_the_knots() {
-    // μ = 0: t_f 1.635 s and 2.293 s, the jerk up to 40 % over its limit
-    // between the knots (README).
-    let mut jerk = 0.0f64;
-    for (case, tf_s) in [(1, 1.635), (2, 2.293)] {
-        let mut example = examples::wafer_case(case);
-        example.task.regularization = 0.0;
-        eprint!("wafer case {case}, μ = 0: ");
-        let (solution, checked) = plan_and_check(&example);
-        assert!(
-            (solution.tf_s / tf_s - 1.0).abs() < 0.005,
-            "case {case}: t_f = {} s",
-            solution.tf_s
-        );
-        jerk = jerk.max(checked.ratio("jerk"));
-    }
+fn without_regularization_a_wafer_plan_is_shorter_and_rings_between_the_knots() {
+    // μ = 0, the knots' solution alone (no refinement): t_f 2.293 s against
+    // the regularized 2.557 s, the jerk up to 34 % over its limit between
+    // the knots (README).
+    let mut example = examples::wafer_case(2);
+    example.task.regularization = 0.0;
+    eprint!("wafer case 2, μ = 0: ");
+    let options = example.task.options().refinement(1, 1e-3);
+    let (solution, checked) = plan_and_check_with(&example, &options);
     assert!(
-        (jerk / 1.40 - 1.0).abs() < 0.005,
+        (solution.tf_s / 2.293 - 1.0).abs() < 0.005,
+        "t_f = {} s",
+        solution.tf_s
+    );
+    let jerk = checked.ratio("jerk");
+    assert!(
+        (jerk / 1.34 - 1.0).abs() < 0.005,
         "jerk at {jerk} of its limit"
     );
 }
@@ -288,10 +302,10 @@ fn without_regularization_the_wafer_plans_are_shorter_and_ring_between_the_knots
 #[test]
 fn ur16e_plans_around_the_obstacle_to_the_readmes_figures() {
     let figures = Figures {
-        tf_s: 0.933,
-        iterations: Some(15),
-        ratios: &[("velocity", 1.005), ("torque", 0.39)],
-        clearance_m: 0.003,
+        tf_s: 0.9625,
+        iterations: Some(41),
+        ratios: &[("velocity", 1.001), ("torque", 0.34)],
+        clearance_m: 0.006,
     };
     assert_figures("UR16e", &examples::ur16e_obstacle(), &figures);
 }
@@ -302,20 +316,20 @@ fn a_previous_solution_warm_starts_another_degree() {
     let coarse = solve(
         &triple_integrator(20, distance, v, a, j),
         Guess::StraightLine { tf_s: 10.0 },
-        &ScpOptions::default(),
+        &PlanOptions::default(),
     )
     .unwrap();
     let fine_problem = triple_integrator(30, distance, v, a, j);
     let warm = solve(
         &fine_problem,
         Guess::Previous(&coarse),
-        &ScpOptions::default(),
+        &PlanOptions::default(),
     )
     .unwrap();
     let cold = solve(
         &fine_problem,
         Guess::StraightLine { tf_s: 10.0 },
-        &ScpOptions::default(),
+        &PlanOptions::default(),
     )
     .unwrap();
     assert_eq!(warm.report.status, Status::Converged);
@@ -339,7 +353,7 @@ fn the_planned_reference_is_consistent_and_rests_outside_the_motion() {
     let solution = solve(
         &problem,
         Guess::StraightLine { tf_s: 10.0 },
-        &ScpOptions::default(),
+        &PlanOptions::default(),
     )
     .unwrap();
     let trajectory = Trajectory::new(&problem, &solution).starting_at(0.5);

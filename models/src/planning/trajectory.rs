@@ -3,7 +3,7 @@
 
 use super::chebyshev::Grid;
 use super::problem::{Model, Problem};
-use super::scp::Solution;
+use super::solver::Solution;
 use crate::reference::{Reference, ReferenceError, ReferenceSample};
 
 /// A planned joint motion: q, q̇, q̈ and q⃛ at the knots, interpolated by
