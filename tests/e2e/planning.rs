@@ -131,6 +131,22 @@ fn a_plan_that_stops_early_exits_1_with_its_status() {
 }
 
 #[test]
+fn a_plan_that_cannot_meet_its_limits_exits_1_as_infeasible() {
+    let w = Workdir::new();
+    let source = bundled(&w, "plan_wafer_case1");
+    // Case 1 takes 1.70 s at the least; allow at most 0.5 s.
+    w.write(
+        "short.toml",
+        &source.replace("initial_tf_s = 10.0", "initial_tf_s = 0.4\nmax_tf_s = 0.5"),
+    );
+    let out = w.scenario(&["plan", "short.toml", "--json"]);
+    assert_exit(&out, 1);
+    let v = json(&out);
+    assert_eq!(v["status"], "infeasible", "{v}");
+    assert!(v["violation_at_knots"].as_f64().unwrap() > 1e-3, "{v}");
+}
+
+#[test]
 fn bad_plans_name_their_field() {
     let w = Workdir::new();
     let source = bundled(&w, "plan_wafer_case1");

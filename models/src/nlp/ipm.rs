@@ -30,6 +30,19 @@ const TINY_STEP: f64 = 10.0 * f64::EPSILON;
 /// solution at the precision the arithmetic allows (IPOPT's "acceptable
 /// level"), not a case for the restoration phase.
 const ACCEPTABLE_TOLERANCE: f64 = 1e-6;
+/// [`STALLED`] accepted steps in a row shorter than this are treated as a
+/// failed line search: the iterate crawls, each step reducing θ by the
+/// filter's least margin, and only the restoration phase can say whether
+/// the rows can be met at all. (Not in Wächter & Biegler 2006; measured: a
+/// plan whose t_f bound makes it infeasible took 100 steps of α ≈ 10⁻⁵ to
+/// 10⁻³, while no bundled plan takes two steps below 10⁻² in a row.)
+const SHORT_STEP: f64 = 1e-2;
+const STALLED: usize = 5;
+/// A restoration called again within this many iterations of the last one
+/// runs until the rows hold or the infeasibility is at a minimum: the
+/// iterate cycles between the phases otherwise (measured on the same
+/// infeasible plan: 30 restorations of one or two iterations in 100).
+const RESTORED_AGAIN: usize = 10;
 
 /// Solves `nlp` from `start`.
 pub fn solve<N: Nlp>(nlp: &N, start: Start, options: &Options) -> Solution {
@@ -531,6 +544,8 @@ impl<'a, N: Nlp> Ipm<'a, N> {
         let theta_min = 1e-4 * theta_scale;
         self.filter = Filter::new(1e4 * theta_scale);
         let mut tau = TAU_MIN.max(1.0 - self.mu);
+        let mut short_steps = 0;
+        let mut last_restoration = None;
         let tolerance = self.options.tolerance;
         loop {
             let violation = values.e.iter().fold(0.0f64, |m, e| m.max(e.abs()));
@@ -566,7 +581,13 @@ impl<'a, N: Nlp> Ipm<'a, N> {
             }
             let rhs = self.rhs(&it, &values.e);
             let step = self.kkt.solve(&rhs);
-            match self.line_search(&it, &values, &rhs, step, tau, theta_min) {
+            let accepted = self.line_search(&it, &values, &rhs, step, tau, theta_min);
+            short_steps = match &accepted {
+                Some(a) if a.alpha < SHORT_STEP => short_steps + 1,
+                _ => 0,
+            };
+            let accepted = accepted.filter(|_| restoring || short_steps < STALLED);
+            match accepted {
                 Some(accepted) => {
                     let alpha_z = Self::dual_fraction(
                         &[&it.zl, &it.zu],
@@ -599,10 +620,13 @@ impl<'a, N: Nlp> Ipm<'a, N> {
                 None => {
                     let phi = self.layout.barrier(values.f, &it.p, self.mu);
                     self.filter.add(values.theta, phi);
-                    match restoration::restore(self, &it.p, &values.e, budget) {
+                    let again =
+                        last_restoration.is_some_and(|at| self.iterations <= at + RESTORED_AGAIN);
+                    match restoration::restore(self, &it.p, &values.e, budget, again) {
                         Ok((p, used)) => {
                             self.iterations += used;
                             self.restoration_iterations += used;
+                            last_restoration = Some(self.iterations);
                             it = self.recentred(p);
                             let Some(v) = self.values(&it.p) else {
                                 return self.finish(

@@ -110,12 +110,16 @@ fn split(c: f64, mu: f64) -> (f64, f64) {
 
 /// Restores feasibility from the outer iterate's primal p (x, s) with row
 /// residuals e: the new primal (x, s) and the iterations it took, or the
-/// status the solve ends with and those iterations.
+/// status the solve ends with and those iterations. It returns as soon as
+/// θ has fallen by [`KAPPA_RESTORATION`] and the outer filter accepts the
+/// point; `thorough`: only once the rows hold to the feasibility tolerance,
+/// so that it ends either feasible or at a minimum of the infeasibility.
 pub(super) fn restore<N: Nlp>(
     outer: &mut Ipm<'_, N>,
     p: &[f64],
     e: &[f64],
     budget: usize,
+    thorough: bool,
 ) -> Result<(Vec<f64>, usize), (Status, usize)> {
     let (n, m) = (outer.layout.n, e.len());
     let mu = outer.mu.max(e.iter().fold(0.0f64, |a, v| a.max(v.abs())));
@@ -145,6 +149,7 @@ pub(super) fn restore<N: Nlp>(
         Err(message) => return Err((Status::Failed(message), 0)),
     };
     let theta_start: f64 = e.iter().map(|v| v.abs()).sum();
+    let feasible = outer.options().feasibility_tolerance;
     let mut returned = None;
     let slacks = n + 2 * m;
     let mut stop = |v: &[f64]| {
@@ -154,8 +159,12 @@ pub(super) fn restore<N: Nlp>(
             return false;
         };
         let phi = outer.layout.barrier(values.f, &primal, outer.mu);
-        let ok =
-            values.theta <= KAPPA_RESTORATION * theta_start && outer.accepts(values.theta, phi);
+        let target = if thorough {
+            feasible
+        } else {
+            KAPPA_RESTORATION * theta_start
+        };
+        let ok = values.theta <= target && outer.accepts(values.theta, phi);
         if ok {
             returned = Some(primal);
         }
