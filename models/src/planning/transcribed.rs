@@ -53,11 +53,61 @@ impl Margins {
 pub(super) struct Transcribed<'t, 'p, M: Model> {
     t: &'t Transcription<'p, M>,
     margins: &'t Margins,
+    /// The entries (a, b ≤ a) of a knot's Hessian block that are not zero
+    /// (the same at every knot).
+    pairs: Vec<(usize, usize)>,
 }
 
 impl<'t, 'p, M: Model> Transcribed<'t, 'p, M> {
     pub(super) fn new(t: &'t Transcription<'p, M>, margins: &'t Margins) -> Self {
-        Transcribed { t, margins }
+        let mut nlp = Transcribed {
+            t,
+            margins,
+            pairs: Vec::new(),
+        };
+        nlp.pairs = nlp.nonzero_pairs();
+        nlp
+    }
+
+    /// The entries of a knot's Hessian block that are not zero, found by
+    /// probing: every pair (a, b ≤ a) evaluated at two generic points with
+    /// multipliers on every row, kept where either value is not exactly
+    /// zero. A second derivative is exactly zero at a generic point only
+    /// where no operation of the model combines w_a and w_b — the knot
+    /// functions read the same variables at every point (no branch on a
+    /// value changes which); the test against differences of the gradient
+    /// holds the pattern too. On the bundled arms 56 of the 91 pairs (the
+    /// wafer robot) and 195 of the 325 (the UR16e) are kept: fewer passes,
+    /// and fewer entries in the KKT matrix.
+    fn nonzero_pairs(&self) -> Vec<(usize, usize)> {
+        let d = self.width();
+        let rows = self.t.n + self.t.groups.len();
+        let all: Vec<(usize, usize)> = (0..d).flat_map(|a| (0..=a).map(move |b| (a, b))).collect();
+        let affine = self.t.problem.model.affine();
+        let lambda: Vec<f64> = (0..rows)
+            .map(|r| {
+                if affine && r < self.t.n {
+                    0.0
+                } else {
+                    1.0 + 0.5 * (1.3 * r as f64 + 0.2).sin()
+                }
+            })
+            .collect();
+        let mut nonzero = vec![false; all.len()];
+        for phase in [0.4, 2.1] {
+            let w: Vec<f64> = (0..d)
+                .map(|j| 1.0 + 0.3 * (1.7 * j as f64 + phase).sin())
+                .collect();
+            let mut values = vec![0.0; all.len()];
+            self.knot_hessian(0, &w, 1.0, &lambda, &all, &mut values);
+            for (keep, v) in nonzero.iter_mut().zip(&values) {
+                *keep |= *v != 0.0;
+            }
+        }
+        all.into_iter()
+            .zip(nonzero)
+            .filter_map(|(pair, keep)| keep.then_some(pair))
+            .collect()
     }
 
     /// The width d of a knot's w.
@@ -118,32 +168,37 @@ impl<'t, 'p, M: Model> Transcribed<'t, 'p, M> {
         w[n + m] * energy * weight
     }
 
-    /// The Hessian of L_k(w) = σ cost_k + Σ_r λ_r row_r(w) at w, its lower
-    /// triangle row by row: one pass of scalar hyper-dual numbers
-    /// (ε₁ along w_a, ε₂ along w_b) per entry (a, b ≤ a), the entry being
-    /// the ε₁ε₂ part. Scalar hyper-duals are plain `Copy` values; measured
+    /// The entries `pairs` (a, b ≤ a) of the Hessian of
+    /// L_k(w) = σ cost_k + Σ_r λ_r row_r(w) at w: one pass of scalar
+    /// hyper-dual numbers (ε₁ along w_a, ε₂ along w_b) per entry, the entry
+    /// being the ε₁ε₂ part. Scalar hyper-duals are plain `Copy` values; measured
     /// on the bundled plans they take less time per Hessian than vector
     /// hyper-duals over chunks of directions, whose derivative matrices are
     /// moved in memory at every operation.
-    fn knot_hessian(&self, k: usize, w: &[f64], sigma: f64, lambda: &[f64], out: &mut [f64]) {
+    fn knot_hessian(
+        &self,
+        k: usize,
+        w: &[f64],
+        sigma: f64,
+        lambda: &[f64],
+        pairs: &[(usize, usize)],
+        out: &mut [f64],
+    ) {
         let mut input: Vec<HyperDual64> = w.iter().map(|&v| HyperDual64::from_re(v)).collect();
         let mut values = vec![HyperDual64::from_re(0.0); lambda.len()];
-        let mut entry = out.iter_mut();
-        for a in 0..w.len() {
-            for b in 0..=a {
-                for (j, v) in input.iter_mut().enumerate() {
-                    let along = |direction: usize| if j == direction { 1.0 } else { 0.0 };
-                    *v = HyperDual64::new(w[j], along(a), along(b), 0.0);
-                }
-                self.knot_rows(&input, &mut values);
-                let mut l = self.knot_cost(k, &input) * sigma;
-                for (v, y) in values.iter().zip(lambda) {
-                    if *y != 0.0 {
-                        l += *v * *y;
-                    }
-                }
-                *entry.next().expect("one entry per pair") = l.eps1eps2;
+        for (&(a, b), entry) in pairs.iter().zip(out) {
+            for (j, v) in input.iter_mut().enumerate() {
+                let along = |direction: usize| if j == direction { 1.0 } else { 0.0 };
+                *v = HyperDual64::new(w[j], along(a), along(b), 0.0);
             }
+            self.knot_rows(&input, &mut values);
+            let mut l = self.knot_cost(k, &input) * sigma;
+            for (v, y) in values.iter().zip(lambda) {
+                if *y != 0.0 {
+                    l += *v * *y;
+                }
+            }
+            *entry = l.eps1eps2;
         }
     }
 }
@@ -292,14 +347,11 @@ impl<M: Model> Nlp for Transcribed<'_, '_, M> {
 
     fn hessian_structure(&self) -> Vec<(usize, usize)> {
         let t = self.t;
-        let d = self.width();
         let mut structure = Vec::new();
         for k in 0..t.knots {
-            for a in 0..d {
-                for b in 0..=a {
-                    let (za, zb) = (t.column(k, a), t.column(k, b));
-                    structure.push((za.max(zb), za.min(zb)));
-                }
+            for &(a, b) in &self.pairs {
+                let (za, zb) = (t.column(k, a), t.column(k, b));
+                structure.push((za.max(zb), za.min(zb)));
             }
         }
         structure
@@ -307,12 +359,11 @@ impl<M: Model> Nlp for Transcribed<'_, '_, M> {
 
     fn hessian(&self, z: &[f64], sigma: f64, y: &[f64], values: &mut [f64]) {
         let t = self.t;
-        let (n, d, groups) = (t.n, self.width(), t.groups.len());
+        let (n, groups) = (t.n, t.groups.len());
         let path = self.path_start();
         let affine = t.problem.model.affine();
-        let block = d * (d + 1) / 2;
         values
-            .par_chunks_mut(block)
+            .par_chunks_mut(self.pairs.len())
             .enumerate()
             .for_each(|(k, out)| {
                 // The collocation row is (D X − G)/s: G enters with −1/s.
@@ -326,7 +377,7 @@ impl<M: Model> Nlp for Transcribed<'_, '_, M> {
                     })
                     .collect();
                 lambda.extend_from_slice(&y[path + k * groups..][..groups]);
-                self.knot_hessian(k, &t.knot(z, k), sigma, &lambda, out);
+                self.knot_hessian(k, &t.knot(z, k), sigma, &lambda, &self.pairs, out);
             });
     }
 }
@@ -370,6 +421,15 @@ mod tests {
         }
         let margins = Margins::none(t.groups.len(), t.n, t.m);
         let nlp = Transcribed::new(&t, &margins);
+        let d = nlp.width();
+        eprintln!(
+            "{} of {} pairs of a knot's Hessian block kept",
+            nlp.pairs.len(),
+            d * (d + 1) / 2
+        );
+        // Two jerks meet in no row and not in the (diagonal) cost.
+        let (j0, j1) = (t.n, t.n + 1);
+        assert!(!nlp.pairs.contains(&(j1, j0)), "{:?}", nlp.pairs);
         let rows = nlp.constraint_bounds().len();
         let y: Vec<f64> = (0..rows).map(|r| (r as f64 * 1.3).cos()).collect();
         let structure = nlp.hessian_structure();
