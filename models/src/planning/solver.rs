@@ -227,7 +227,11 @@ pub enum SolveError {
     Invalid(String),
 }
 
-/// The barrier parameter and bound push of a warm start.
+/// The barrier parameter and bound push of a warm start. Smaller is not
+/// reliably faster: measured on the bundled plans' refinement rounds and on
+/// re-plans with the goal moved by 1 % of the travel, 10⁻⁹ saved
+/// iterations on the wafer cases but cost some on the UR16e, and 10⁻⁸ sent
+/// wafer case 2's refinement round to its iteration limit.
 const WARM_BARRIER: f64 = 1e-6;
 
 /// Solves `problem` from `guess`, then refines it until its constraints
