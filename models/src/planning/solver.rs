@@ -18,9 +18,10 @@
 //! tighter limits and more knots. Tighter limits at the knots keep the
 //! problem's size, and so its KKT pattern and factorization cost, and the
 //! refined solve starts warm from the last one; more knots would grow the
-//! dense collocation blocks with N². A margin costs t_f what the
-//! interpolation overshoots: on the bundled plans 0.2 % (wafer case 1) to
-//! 3 % (the UR16e, 17 knots). A solution refined at margin m overshoots
+//! dense collocation blocks with N². A margin changes t_f by about what
+//! the interpolation overshoots: +0.2 % on wafer case 1, +2.9 % on the
+//! UR16e (17 knots), −0.2 % on case 2, where the cost's regularization
+//! trades the limited jerk for time. A solution refined at margin m overshoots
 //! again by about two thirds of its excess at m = 0 (measured on wafer
 //! case 1: five rounds with margin += excess); 1.5 × the excess ends in
 //! two or three rounds on every bundled plan.
