@@ -31,15 +31,27 @@
 //! Each eliminated slack block a > 0 is one positive eigenvalue, so the
 //! full matrix has the inertia IPOPT asks for (n + m_d positive,
 //! m_c + m_d negative, none zero) exactly when this one has n positive and
-//! m_c + m_d negative eigenvalues. It is factored by clarabel's QDLDL: its
-//! AMD ordering and symbolic analysis once per problem, a numeric
-//! refactorization per trial δ_w, the inertia read from the signs of D.
-//! QDLDL does not pivot; δ_c > 0 keeps every trial matrix quasi-definite
-//! once δ_w has made the Hessian block positive definite on the
-//! constraints' null space.
+//! m_c + m_d negative eigenvalues. It is factored by faer's supernodal
+//! LDLᵀ: its AMD ordering and symbolic analysis once per problem, a
+//! numeric factorization per trial δ_w, the inertia read from the signs of
+//! D (the diagonal of each supernode's block). On the planner's KKT
+//! matrices it factors in less than half the time of clarabel's
+//! (simplicial) QDLDL, with a smaller residual. Neither pivots;
+//! δ_c > 0 keeps every trial matrix quasi-definite once δ_w has made the
+//! Hessian block positive definite on the constraints' null space.
 
 use clarabel::algebra::CscMatrix;
-use clarabel::qdldl::{QDLDLFactorisation, QDLDLSettings};
+use faer::dyn_stack::{MemBuffer, MemStack, StackReq};
+use faer::linalg::cholesky::ldlt::factor::LdltRegularization;
+use faer::sparse::SparseColMatRef;
+use faer::sparse::SymbolicSparseColMatRef;
+use faer::sparse::linalg::SupernodalThreshold;
+use faer::sparse::linalg::cholesky::supernodal::SupernodalLdltRef;
+use faer::sparse::linalg::cholesky::{
+    CholeskySymbolicParams, LdltRef, SymbolicCholesky, SymbolicCholeskyRaw, SymmetricOrdering,
+    factorize_symbolic_cholesky,
+};
+use faer::{Conj, Par, Side};
 
 use super::sparse::Sparse;
 
@@ -95,8 +107,12 @@ pub(super) struct Kkt {
     inequalities: Vec<usize>,
     matrix: CscMatrix<f64>,
     slots: Slots,
-    factor: QDLDLFactorisation<f64>,
-    every_entry: Vec<usize>,
+    /// The ordering and the supernodal structure of L.
+    symbolic: SymbolicCholesky<usize>,
+    /// L's values (D on the diagonal of each supernode's block).
+    l_values: Vec<f64>,
+    /// Scratch for the numeric factorization and the solves.
+    memory: MemBuffer,
     /// a = Σ_s + δ_w of each inequality row.
     a: Vec<f64>,
     delta_c: f64,
@@ -168,21 +184,28 @@ impl Kkt {
         let rowval = pattern.0.iter().map(|&(_, row)| row).collect();
         let nnz = pattern.0.len();
         let matrix = CscMatrix::new(dim, dim, colptr, rowval, vec![1.0; nnz]);
-        let settings = QDLDLSettings {
-            logical: true,
-            regularize_enable: false,
-            ..QDLDLSettings::default()
+        let params = CholeskySymbolicParams {
+            supernodal_flop_ratio_threshold: SupernodalThreshold::FORCE_SUPERNODAL,
+            ..Default::default()
         };
-        let factor = QDLDLFactorisation::new(&matrix, Some(settings))
-            .map_err(|e| format!("the KKT matrix's symbolic factorization: {e}"))?;
+        let pattern =
+            SymbolicSparseColMatRef::new_checked(dim, dim, &matrix.colptr, None, &matrix.rowval);
+        let symbolic =
+            factorize_symbolic_cholesky(pattern, Side::Upper, SymmetricOrdering::Amd, params)
+                .map_err(|e| format!("the KKT matrix's symbolic factorization: {e:?}"))?;
+        let memory = MemBuffer::new(StackReq::any_of(&[
+            symbolic.factorize_numeric_ldlt_scratch::<f64>(Par::Seq, Default::default()),
+            symbolic.solve_in_place_scratch::<f64>(1, Par::Seq),
+        ]));
         Ok(Kkt {
             n,
             equalities,
             inequalities,
             matrix,
             slots,
-            factor,
-            every_entry: (0..nnz).collect(),
+            l_values: vec![0.0; symbolic.len_val()],
+            symbolic,
+            memory,
             a: vec![0.0; m_d],
             delta_c: 0.0,
             last_delta_w: 0.0,
@@ -228,15 +251,58 @@ impl Kkt {
 
     /// Factors the matrix at δ_w: whether it has the inertia (n, m_c, 0).
     fn factor_has_inertia(&mut self) -> bool {
-        self.factor
-            .update_values(&self.every_entry, &self.matrix.nzval);
-        match self.factor.refactor() {
-            Ok(()) => {
-                self.factor.positive_inertia() == self.n
-                    && self.factor.D.iter().all(|d| d.is_finite())
+        let m = &self.matrix;
+        let pattern = SymbolicSparseColMatRef::new_checked(m.n, m.n, &m.colptr, None, &m.rowval);
+        let factored = self
+            .symbolic
+            .factorize_numeric_ldlt(
+                &mut self.l_values,
+                SparseColMatRef::new(pattern, &m.nzval),
+                Side::Upper,
+                LdltRegularization::default(),
+                Par::Seq,
+                MemStack::new(&mut self.memory),
+                Default::default(),
+            )
+            .is_ok();
+        factored && self.positive_pivots() == Some(self.n)
+    }
+
+    /// The number of positive entries of D, or none where one is zero or
+    /// not finite. D is the diagonal of each supernode's block, or of L's
+    /// columns when faer has kept a small matrix simplicial (each column's
+    /// first entry, its diagonal: the rows are sorted).
+    fn positive_pivots(&self) -> Option<usize> {
+        let pivots: Vec<f64> = match self.symbolic.raw() {
+            SymbolicCholeskyRaw::Supernodal(symbolic) => {
+                let factor = SupernodalLdltRef::new(symbolic, &self.l_values);
+                (0..symbolic.n_supernodes())
+                    .flat_map(|s| {
+                        let block = factor.supernode(s).val();
+                        (0..block.ncols()).map(move |j| block[(j, j)])
+                    })
+                    .collect()
             }
-            Err(_) => false,
-        }
+            SymbolicCholeskyRaw::Simplicial(symbolic) => symbolic.col_ptr()[..symbolic.ncols()]
+                .iter()
+                .map(|&start| self.l_values[start])
+                .collect(),
+        };
+        pivots
+            .iter()
+            .all(|d| d.is_finite() && *d != 0.0)
+            .then(|| pivots.iter().filter(|d| **d > 0.0).count())
+    }
+
+    /// v ← K⁻¹ v with the last factorization.
+    fn solve_factored(&mut self, v: &mut [f64]) {
+        let n = v.len();
+        LdltRef::new(&self.symbolic, &self.l_values).solve_in_place_with_conj(
+            Conj::No,
+            faer::MatMut::from_column_major_slice_mut(v, n, 1),
+            Par::Seq,
+            MemStack::new(&mut self.memory),
+        );
     }
 
     /// Factors the KKT matrix at the barrier parameter μ, correcting its
@@ -297,13 +363,13 @@ impl Kkt {
     /// refinement.
     fn solve_reduced(&mut self, b: &[f64]) -> Vec<f64> {
         let mut v = b.to_vec();
-        self.factor.solve(&mut v);
+        self.solve_factored(&mut v);
         let mut residual = vec![0.0; b.len()];
         self.times(&v, &mut residual);
         for (r, bi) in residual.iter_mut().zip(b) {
             *r = bi - *r;
         }
-        self.factor.solve(&mut residual);
+        self.solve_factored(&mut residual);
         for (vi, r) in v.iter_mut().zip(&residual) {
             *vi += r;
         }
