@@ -65,23 +65,25 @@ pub fn build(scenario: &Scenario) -> Result<Built, Vec<Problem>> {
     Ok(Built { run, scoring, plan })
 }
 
-/// The scoring plan of `run`, its paths checked against the recorded topics.
+/// The scoring plan of `run`, its paths checked against the recorded
+/// signal groups.
 fn scoring(
     scenario: &Scenario,
     run: &Run,
     unshaped_end_s: f64,
 ) -> Result<ScoringPlan, Vec<Problem>> {
-    let topics: Vec<(&str, Layout)> = topics::FRAME
+    let groups: Vec<(&str, Layout)> = topics::FRAME
         .into_iter()
         .zip(recorded_layouts(run))
         .collect();
     let recorded = |field: &str, path: &str| {
         SignalPath::parse(path)
-            .and_then(|p| p.check(&topics).map(|()| p))
+            .and_then(|p| p.check(&groups).map(|()| p))
             .map_err(|message| Problem {
                 path: format!("score.{field}"),
                 message,
-                allowed: "TOPIC.PORT[INDEX] of a recorded topic, e.g. \"/plant/state.q[0]\"".into(),
+                allowed: "GROUP.PORT[INDEX] of a recorded signal group, e.g. \"/tick.plant.q[0]\""
+                    .into(),
             })
     };
     let signal = recorded("signal", &scenario.score.signal);
@@ -91,9 +93,9 @@ fn scoring(
     };
     match (signal, target) {
         (Ok(signal), Ok(_)) => {
-            let unit = topics
+            let unit = groups
                 .iter()
-                .find(|(topic, _)| *topic == signal.topic)
+                .find(|(group, _)| *group == signal.group)
                 .and_then(|(_, layout)| layout.port(&signal.port))
                 .map_or("", |port| port.unit);
             Ok(ScoringPlan::of(

@@ -269,7 +269,7 @@ impl<A: Observer, B: Observer> Observer for (A, B) {
     }
 }
 
-/// The layout of a reference for `n` joints, as recorded on `/reference`.
+/// The layout of a reference for `n` joints, as recorded in `/tick.reference`.
 pub fn reference_layout(n: usize) -> Layout {
     Layout::new(vec![
         Port::new("q", "rad", n, "desired position"),

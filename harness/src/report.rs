@@ -5,7 +5,7 @@
 //!
 //! - `response.svg`: the scored signal and what it follows;
 //! - `tracking_error.svg`: response − target;
-//! - `effort.svg`: every effort channel (the plan's `/actuators` ports);
+//! - `effort.svg`: every effort channel (the plan's `/tick.actuators` ports);
 //! - `spectrum.svg`: the single-sided amplitude spectrum of the scored
 //!   signal after the reference has arrived (mean removed, a plain DFT of
 //!   at most [`SPECTRUM_SAMPLES`] samples from `t_end`).

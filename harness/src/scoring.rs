@@ -18,7 +18,7 @@ pub struct ScoringPlan {
     pub signal: String,
     /// What it should follow: a recorded element or a constant.
     pub target: Target,
-    /// Ports of `/actuators` whose elements are the efforts (N·m ports).
+    /// Ports of `/tick.actuators` whose elements are the efforts (N·m ports).
     pub effort_ports: Vec<String>,
     /// When the reference starts moving (s).
     pub motion_start_s: f64,
@@ -66,7 +66,7 @@ impl ScoringPlan {
             Target::Signal(path) => SignalPath::parse(path).ok(),
             Target::Value(_) | Target::Final => None,
         }
-        .filter(|p| p.topic == topics::REFERENCE && p.port == "q")
+        .filter(|p| p.group == topics::REFERENCE && p.port == "q")
         .map(|p| format!("{}.qddd[{}]", topics::REFERENCE, p.index));
         ScoringPlan {
             signal: signal.to_string(),
@@ -145,7 +145,7 @@ impl ScoringPlan {
             Followed::Signal(path) => {
                 let (t_target, target) = recording.series(path)?;
                 if t_target != t_s {
-                    return Err(misaligned(recording, &path.topic));
+                    return Err(misaligned(recording, &path.group));
                 }
                 target
             }
@@ -156,7 +156,7 @@ impl ScoringPlan {
             Some(path) => {
                 let (t_jerk, jerk) = recording.series(path)?;
                 if t_jerk != t_s {
-                    return Err(misaligned(recording, &path.topic));
+                    return Err(misaligned(recording, &path.group));
                 }
                 jerk
             }
@@ -279,7 +279,7 @@ impl TraceCollector {
 
 /// The element at `path` in `frame`.
 fn element(frame: &Frame, path: &SignalPath) -> f64 {
-    let signals = match path.topic.as_str() {
+    let signals = match path.group.as_str() {
         topics::REFERENCE => frame.reference,
         topics::PLANT => frame.plant,
         topics::SENSORS => frame.sensed,

@@ -4,7 +4,7 @@
 //! (`q`, `qd`, `theta`, …), a controller's command and its internal signals
 //! are each a [`Layout`]: an ordered list of [`Port`]s packed one after the
 //! other into one `[f64]` buffer, so that the master loop moves plain slices
-//! and the recorder can name every element (`/plant/state.q[0]`).
+//! and the recorder can name every element (`/tick.plant.q[0]`).
 
 use std::ops::Range;
 

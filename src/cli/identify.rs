@@ -1,4 +1,4 @@
-//! `scenario identify RUN.mcap --signal TOPIC.PORT[INDEX] [--modes K]`: a
+//! `scenario identify RUN.mcap --signal GROUP.PORT[INDEX] [--modes K]`: a
 //! mode's ω₀ and ζ from a recorded free vibration, and with `--modes` the
 //! K largest of several.
 
@@ -14,7 +14,7 @@ use harness::record::SignalPath;
 pub struct Args {
     /// The recorded run.
     run: PathBuf,
-    /// The vibrating signal, as a plot path (`/plant/state.payload_deflection[0]`).
+    /// The vibrating signal, as a plot path (`/tick.plant.payload_deflection[0]`).
     #[arg(long)]
     signal: String,
     /// Use the samples from this time on (s); by default from the reference's end.

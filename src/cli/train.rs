@@ -14,8 +14,8 @@ use harness::record::topics;
 /// Arguments of `scenario train`.
 #[derive(Debug, clap::Args)]
 pub struct Args {
-    /// The recorded run of an arm: its `/reference` and what the controller
-    /// sensed, `/sensors`.
+    /// The recorded run of an arm: its `/tick.reference` and what the controller
+    /// sensed, `/tick.sensors`.
     run: PathBuf,
     /// Where to write the network (JSON, for `[controller.network] file`);
     /// it must not exist.
@@ -113,22 +113,22 @@ fn place(args: &Args) -> Result<Trained, String> {
     let n = desired[0].first().map_or(0, Vec::len);
     if desired.iter().chain(&sensed).any(|s| s.len() != h) {
         return Err(format!(
-            "{}: /reference and /sensors do not have one message per tick each",
+            "{}: /tick.reference and /tick.sensors do not have one message per tick each",
             args.run.display()
         ));
     }
-    let ports = ["/reference.q", "/reference.qd", "/reference.qdd"]
+    let ports = ["/tick.reference.q", "/tick.reference.qd", "/tick.reference.qdd"]
         .into_iter()
         .chain([
-            "/sensors.q",
-            "/sensors.qd",
-            "/sensors.theta",
-            "/sensors.thetad",
+            "/tick.sensors.q",
+            "/tick.sensors.qd",
+            "/tick.sensors.theta",
+            "/tick.sensors.thetad",
         ]);
     for (port, series) in ports.zip(desired.iter().chain(&sensed)) {
         if let Some(k) = series.iter().position(|v| v.len() != n) {
             return Err(format!(
-                "{}: {port} has {} elements in message {k} where /reference.q has {n}",
+                "{}: {port} has {} elements in message {k} where /tick.reference.q has {n}",
                 args.run.display(),
                 series[k].len()
             ));

@@ -179,8 +179,8 @@ fn reference_of_the_wrong_dimension() {
 #[test]
 fn scored_signal_that_is_not_recorded() {
     rejects(
-        "signal = \"/plant/state.q[0]\"",
-        "signal = \"/plant/state.q[1]\"",
+        "signal = \"/tick.plant.q[0]\"",
+        "signal = \"/tick.plant.q[1]\"",
         10,
         &[
             "`score.signal`",

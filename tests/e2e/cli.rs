@@ -13,8 +13,8 @@ fn metrics_json_rescores_a_recording_to_the_scores_the_run_printed() {
     assert_exit(&rescored, 0);
     let rescored: serde_json::Value = serde_json::from_str(&text(&rescored).0).unwrap();
     assert_eq!(printed["metrics"], rescored["metrics"]);
-    assert_eq!(rescored["signal"], "/plant/state.q[0]");
-    assert_eq!(rescored["target"], "/reference.q[0]");
+    assert_eq!(rescored["signal"], "/tick.plant.q[0]");
+    assert_eq!(rescored["target"], "/tick.reference.q[0]");
     let metrics = rescored["metrics"].as_object().unwrap();
     for name in [
         "settling_time_s",

@@ -27,8 +27,8 @@ fn run(w: &Workdir, scenario: &Path, name: &str) -> Recording {
 /// The RMS over every joint of the link tracking error q_d − q (rad), over
 /// the samples from `from_s` on.
 fn rms_from(recording: &Recording, from_s: f64) -> f64 {
-    let (t, desired) = recording.vectors("/reference", "q").unwrap();
-    let (_, actual) = recording.vectors("/plant/state", "q").unwrap();
+    let (t, desired) = recording.vectors("/tick.reference", "q").unwrap();
+    let (_, actual) = recording.vectors("/tick.plant", "q").unwrap();
     let (mut sum, mut count) = (0.0, 0);
     for ((t, d), a) in t.iter().zip(&desired).zip(&actual) {
         if *t >= from_s {
@@ -39,9 +39,9 @@ fn rms_from(recording: &Recording, from_s: f64) -> f64 {
     (sum / count as f64).sqrt()
 }
 
-/// The largest value of one-element port `port` of `/control/internal`.
+/// The largest value of one-element port `port` of `/tick.internal`.
 fn max_internal(recording: &Recording, port: &str) -> f64 {
-    let (_, values) = recording.vectors("/control/internal", port).unwrap();
+    let (_, values) = recording.vectors("/tick.internal", port).unwrap();
     values.iter().map(|v| v[0]).fold(0.0, f64::max)
 }
 
@@ -157,7 +157,7 @@ fn with_noisy_quantized_sensors_neuroadaptive_backstepping_still_beats_every_bas
 fn the_internal_signals_show_the_virtual_control_the_estimates_and_the_weight_norms() {
     let w = Workdir::new();
     let recording = run(&w, &committed("planar", "nn", "mismatch"), "nn");
-    let ports = recording.ports("/control/internal").unwrap();
+    let ports = recording.ports("/tick.internal").unwrap();
     for port in [
         "r", "u", "theta_a", "y_d", "zeta", "s", "f_nn", "h_nn", "w1_norm", "w2_norm", "phi_max",
     ] {
@@ -309,7 +309,7 @@ fn a_model_table_is_what_backstepping_inverts_whatever_the_plant_is() {
     // law inverts without a `[model]`: the same run, bit for bit.
     let named = format!("{plant}\n[model]\nrobot = \"planar_2link\"\n");
     let nominal = run(&w, &with_tables(&w, "nominal", &named), "nominal");
-    let commands = |r: &Recording| r.vectors("/control/command", "tau").unwrap().1;
+    let commands = |r: &Recording| r.vectors("/tick.command", "tau").unwrap().1;
     assert_eq!(commands(&mismatched), commands(&nominal));
     // A model with the plant's own errors is the exact model of that
     // plant: the error decays to nothing once the reference rests, as on

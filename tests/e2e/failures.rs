@@ -40,7 +40,7 @@ fn a_diverging_run_fails_with_its_time_and_reason_and_stays_readable() {
     assert_eq!(check["metadata"]["outcome"]["status"], "failed");
     assert_eq!(check["topics"]["/metrics"], 1);
     // The recording holds every tick up to the failure.
-    let ticks = check["topics"]["/plant/state"].as_u64().unwrap();
+    let ticks = check["topics"]["/tick"].as_u64().unwrap();
     assert_eq!(ticks, (t * 1000.0).round() as u64, "{check:#}");
 }
 
@@ -61,7 +61,7 @@ fn a_recording_made_wrong_is_refused_by_every_reader_with_exit_2_and_a_message()
         (
             "plan_path",
             &scoring,
-            "`plant.q` is not of the form TOPIC.PORT[INDEX]",
+            "`plant.q` is not of the form GROUP.PORT[INDEX]",
         ),
         ("plan_times", &scoring, "the end not before the start"),
         (
@@ -77,12 +77,12 @@ fn a_recording_made_wrong_is_refused_by_every_reader_with_exit_2_and_a_message()
         (
             "ragged_actuators",
             &["metrics", "compare"],
-            "/actuators.tau has 0 elements",
+            "/tick.actuators.tau has 0 elements",
         ),
         (
             "ragged_sensors",
             &["train"],
-            "/sensors.q has 0 elements in message",
+            "/tick.sensors.q has 0 elements in message",
         ),
     ];
     for (mutation, commands, says) in cases {
@@ -97,7 +97,7 @@ fn a_recording_made_wrong_is_refused_by_every_reader_with_exit_2_and_a_message()
         for &command in commands {
             let args: Vec<&str> = match command {
                 "compare" => vec!["compare", "good.mcap", &bad],
-                "identify" => vec!["identify", &bad, "--signal", "/plant/state.q[0]"],
+                "identify" => vec!["identify", &bad, "--signal", "/tick.plant.q[0]"],
                 "train" => vec!["train", &bad, "--out", "net.json"],
                 "report" => vec!["report", &bad, "--out", "report"],
                 _ => vec![command, &bad],

@@ -30,9 +30,9 @@ fn python() -> PathBuf {
     crate::project_python()
 }
 
-/// The `/plant/state` messages of a run, each port's values by name.
+/// The `/tick.plant` group of a run at every tick, each port's values by name.
 fn states(file: &Path) -> Vec<BTreeMap<String, Vec<f64>>> {
-    signals(file, "/plant/state")
+    signals(file, "/tick.plant")
 }
 
 /// Asserts that every port of the FMU run `fmu` (the FMU maps a subset of
@@ -476,7 +476,7 @@ to = [0.1]
 start_s = 0.0
 
 [score]
-signal = "/plant/state.q[0]"
+signal = "/tick.plant.q[0]"
 "#,
         fmu.display()
     )
@@ -604,7 +604,7 @@ fn an_fmu_that_ends_the_simulation_ends_its_run_there_completed_on_both_backends
         assert_eq!(outcome["t_s"], "0.5", "{check:#}");
         let (times, _) = Recording::open(&recording)
             .unwrap()
-            .vectors("/plant/state", "q")
+            .vectors("/tick.plant", "q")
             .unwrap();
         assert_eq!(times.len(), 501, "ticks 0 to 0.5 s");
         assert_eq!(times.last(), Some(&0.5));
@@ -659,7 +659,7 @@ start = {{ x0_m = 0.1 }}
 kind = "none"
 
 [score]
-signal = "/plant/state.x[0]"
+signal = "/tick.plant.x[0]"
 "#,
         fmu.display()
     )
@@ -751,7 +751,7 @@ fn integer_and_boolean_outputs_are_ports_like_real_ones_on_both_backends() {
     for backend in ["native", "fmpy"] {
         let scenario = free_response(&fmu, backend)
             .replace(r#"outputs = { x = ["x"], v = ["v"] }"#, typed)
-            .replace("/plant/state.x[0]", "/plant/state.crossings[0]");
+            .replace("/tick.plant.x[0]", "/tick.plant.crossings[0]");
         w.write(&format!("{backend}.toml"), &scenario);
         let out = run(
             &w,
@@ -947,7 +947,7 @@ fn assert_failed_before_any_sample(report: &serde_json::Value, file: &Path) {
         "{report:#}"
     );
     let check = python_check(file, false);
-    assert!(check["topics"].get("/plant/state").is_none(), "{check:#}");
+    assert!(check["topics"].get("/tick").is_none(), "{check:#}");
 }
 
 #[test]

@@ -486,7 +486,7 @@ fn the_gate_report_shows_a_regression_first_with_both_traces_and_the_failing_sco
         .unwrap();
     let samples = harness::record::Recording::open(&run)
         .unwrap()
-        .vectors("/plant/state", "q")
+        .vectors("/tick.plant", "q")
         .unwrap()
         .0
         .len();
@@ -549,7 +549,7 @@ fn compare_writes_the_same_page_for_two_recordings() {
     let svgs = inline_polylines(&html);
     let samples = harness::record::Recording::open(&w.path().join("a.mcap"))
         .unwrap()
-        .vectors("/plant/state", "q")
+        .vectors("/tick.plant", "q")
         .unwrap()
         .0
         .len();

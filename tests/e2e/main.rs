@@ -67,7 +67,7 @@ torque_limit_nm = 40.0
 torque_rate_limit_nm_per_s = 4000.0
 
 [score]
-signal = "/plant/state.q[0]"
+signal = "/tick.plant.q[0]"
 settling_band = 0.02
 
 [gate]

@@ -15,33 +15,36 @@ fn every_message_decodes_and_validates_against_its_schema_in_python() {
     assert_exit(&w.scenario(&["run", "s.toml", "--out", "run.mcap"]), 0);
     let report = python_check(&w.path().join("run.mcap"), false);
 
-    // 1 s at 1 ms: 1001 ticks on each per-tick channel, the scores once.
+    // 1 s at 1 ms: 1001 ticks, every group in each, the scores once.
     let topics = &report["topics"];
-    for topic in [
-        "/reference",
-        "/plant/state",
-        "/sensors",
-        "/control/command",
-        "/actuators",
-        "/control/internal",
-    ] {
-        assert_eq!(topics[topic], 1001, "{topic}: {report:#}");
+    assert_eq!(topics["/tick"], 1001, "{report:#}");
+    let last = report["last"]["/tick"].as_object().unwrap();
+    let groups: Vec<&String> = last.keys().collect();
+    assert_eq!(
+        groups,
+        ["actuators", "command", "internal", "plant", "reference", "sensors"],
+        "{report:#}"
+    );
+    for group in harness::record::topics::FRAME {
         // Python's protobuf and settle's reader read the same values, bit
         // for bit, port for port (the last tick; every tick parsed above).
-        let ours = crate::signals(&w.path().join("run.mcap"), topic)
+        let ours = crate::signals(&w.path().join("run.mcap"), group)
             .pop()
             .unwrap();
-        let theirs = report["last"][topic].as_object().unwrap();
+        let field = harness::record::topics::field(group).unwrap();
+        let empty = serde_json::Map::new();
+        let theirs = last[field].as_object().unwrap_or(&empty);
         let ports: Vec<&String> = theirs.keys().collect();
-        assert_eq!(ports, ours.keys().collect::<Vec<_>>(), "{topic}");
-        for (port, values) in &ours {
-            let python: Vec<f64> = theirs[port]
+        let nonempty: Vec<&String> = ours.iter().filter(|(_, v)| !v.is_empty()).map(|(k, _)| k).collect();
+        assert_eq!(ports, nonempty, "{group}");
+        for (port, values) in theirs {
+            let python: Vec<f64> = values
                 .as_array()
                 .unwrap()
                 .iter()
                 .map(|v| v.as_f64().unwrap())
                 .collect();
-            assert_eq!(&python, values, "{topic}.{port}");
+            assert_eq!(&python, &ours[port], "{group}.{port}");
         }
     }
     assert_eq!(topics["/metrics"], 1);
@@ -70,7 +73,7 @@ fn log_time_is_simulation_time() {
     w.write("s.toml", BASE);
     assert_exit(&w.scenario(&["run", "s.toml", "--out", "run.mcap"]), 0);
     let all = payloads(&w.path().join("run.mcap"));
-    let times: Vec<u64> = all["/plant/state"].iter().map(|(t, _)| *t).collect();
+    let times: Vec<u64> = all["/tick"].iter().map(|(t, _)| *t).collect();
     let expected: Vec<u64> = (0..=1000).map(|k| k * 1_000_000).collect();
     assert_eq!(times, expected);
 }
@@ -86,16 +89,16 @@ fn the_same_scenario_and_seed_give_identical_payloads() {
         &w.scenario(&["run", "s.toml", "--out", "c.mcap", "--seed", "4"]),
         0,
     );
-    let (a, b, c) = (
+    let (a, b) = (
         payloads(&w.path().join("a.mcap")),
         payloads(&w.path().join("b.mcap")),
-        payloads(&w.path().join("c.mcap")),
     );
-    assert_eq!(a.keys().count(), 8);
+    assert_eq!(a.keys().count(), 3, "/tick, /events, /metrics");
     assert!(a == b, "two runs of one scenario and seed differ");
     // The noise is drawn from the seed: another seed senses differently.
-    assert_ne!(a["/sensors"], c["/sensors"]);
-    assert_eq!(a["/reference"], c["/reference"]);
+    let group = |file: &str, g: &str| crate::signals(&w.path().join(file), g);
+    assert_ne!(group("a.mcap", "/tick.sensors"), group("c.mcap", "/tick.sensors"));
+    assert_eq!(group("a.mcap", "/tick.reference"), group("c.mcap", "/tick.reference"));
 }
 
 /// A run of [`BASE`] lasting 10⁵ s, recording to `out` in `w` (with
@@ -128,7 +131,7 @@ fn a_run_killed_midway_leaves_a_readable_file() {
     child.wait().unwrap();
     let report = python_check(&file, true);
     assert_eq!(report["truncated"], true);
-    let states = report["topics"]["/plant/state"].as_u64().unwrap();
+    let states = report["topics"]["/tick"].as_u64().unwrap();
     // At least one flush interval (0.25 s = 250 ticks) was recorded whole.
     assert!(states >= 250, "{report:#}");
     assert_eq!(report["metadata"]["scenario"]["name"], "e2e");
@@ -210,7 +213,7 @@ fn sigint_ends_the_run_at_its_next_tick_and_finishes_the_file() {
     assert_eq!(outcome["reason"], "SIGINT");
     let t_s: f64 = outcome["t_s"].as_str().unwrap().parse().unwrap();
     assert_eq!(run["failure"]["t_s"].as_f64(), Some(t_s));
-    let ticks = report["topics"]["/plant/state"].as_u64().unwrap();
+    let ticks = report["topics"]["/tick"].as_u64().unwrap();
     assert_eq!((t_s * 1e3).round() as u64 + 1, ticks);
     assert_eq!(report["last"]["/metrics"]["outcome"], "interrupted");
     let rescored = w.scenario(&["metrics", "stopped.mcap", "--json"]);
@@ -253,7 +256,7 @@ fn bundled_recordings_open_in_the_typescript_reader_with_protobufjs() {
         assert_eq!(report["messages"], python["messages"]);
         assert_eq!(
             report["topic_read"]["count"],
-            python["topics"]["/plant/state"]
+            python["topics"]["/tick"]
         );
         assert!(
             report["window"]["count"].as_u64().unwrap() > 0,

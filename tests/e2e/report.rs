@@ -222,7 +222,7 @@ fn units_come_from_the_recording_in_the_report_and_the_metrics() {
     assert!(!index.contains("<td>signal</td>") && !index.contains("<td>effort</td>"));
     let response = std::fs::read_to_string(w.path().join("report/response.svg")).unwrap();
     assert!(
-        response.contains("/plant/state.payload_acceleration[0] (m/s²)"),
+        response.contains("/tick.plant.payload_acceleration[0] (m/s²)"),
         "the y axis"
     );
     let metrics = w.scenario(&["metrics", "run.mcap", "--json"]);

@@ -135,7 +135,7 @@ duration_s = 0.1
         "identify",
         "run.mcap",
         "--signal",
-        "/plant/state.spring_torque[0]",
+        "/tick.plant.spring_torque[0]",
         "--json",
     ]);
     assert_exit(&out, 0);
@@ -159,14 +159,14 @@ duration_s = 0.1
         "identify",
         "run.mcap",
         "--signal",
-        "/plant/state.nothing[0]",
+        "/tick.plant.nothing[0]",
     ]);
     assert_exit(&missing, 2);
 }
 
 /// The metrics of the bundled `{prefix}_{unshaped, zvd_plain,
 /// zvd_zero_time_delay, zvd_modified_zero_time_delay}` scenarios, each with
-/// `peak_joint_acceleration`, the largest |q̈| of its recorded `/reference`.
+/// `peak_joint_acceleration`, the largest |q̈| of its recorded `/tick.reference`.
 fn payload_runs(prefix: &str) -> [serde_json::Value; 4] {
     let w = Workdir::new();
     let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios");
@@ -181,7 +181,7 @@ fn payload_runs(prefix: &str) -> [serde_json::Value; 4] {
         let recording = format!("{name}.mcap");
         let out = w.scenario(&["run", file.to_str().unwrap(), "--json", "--out", &recording]);
         assert_exit(&out, 0);
-        let references = crate::signals(&w.path().join(&recording), "/reference");
+        let references = crate::signals(&w.path().join(&recording), "/tick.reference");
         let peak = references
             .iter()
             .flat_map(|r| r["qdd"].iter().map(|x| x.abs()))
@@ -254,7 +254,7 @@ fn the_payload_arm_is_at_rest_until_its_move_starts() {
     assert_exit(&out, 0);
     let recording = harness::record::Recording::open(&w.path().join("run.mcap")).unwrap();
     let (t_s, acceleration) = recording
-        .vectors("/plant/state", "payload_acceleration")
+        .vectors("/tick.plant", "payload_acceleration")
         .unwrap();
     let before: Vec<&Vec<f64>> = t_s
         .iter()
@@ -300,7 +300,7 @@ fn identify_finds_two_modes_in_an_isotropic_payload_and_one_on_a_leaf_spring() {
             "identify",
             &format!("{name}.mcap"),
             "--signal",
-            "/plant/state.payload_acceleration[0]",
+            "/tick.plant.payload_acceleration[0]",
             "--modes",
             "2",
             "--json",
@@ -347,7 +347,7 @@ fn the_bundled_payload_shapers_are_designed_on_the_mode_identify_finds_in_the_un
         "identify",
         "unshaped.mcap",
         "--signal",
-        "/plant/state.payload_acceleration[0]",
+        "/tick.plant.payload_acceleration[0]",
         "--json",
     ]);
     assert_exit(&out, 0);

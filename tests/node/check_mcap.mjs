@@ -25,19 +25,9 @@ import { decompress } from "fzstd";
 import protobuf from "protobufjs";
 import "protobufjs/ext/descriptor/index.js";
 
-const MAX_ERRORS = 20;
+import { readable } from "./readable.mjs";
 
-/** An IReadable over an open file. */
-function readable(handle, size) {
-  return {
-    size: async () => BigInt(size),
-    read: async (offset, length) => {
-      const buffer = new Uint8Array(Number(length));
-      await handle.read(buffer, 0, buffer.length, Number(offset));
-      return buffer;
-    },
-  };
-}
+const MAX_ERRORS = 20;
 
 /** The field numbers a protobuf reader finds at the top level of `data`. */
 function fieldNumbers(data) {
@@ -131,7 +121,7 @@ async function check(file) {
     }
 
     // One topic alone, through the message indexes.
-    const topic = "/plant/state";
+    const topic = "/tick";
     let topicCount = 0;
     for await (const message of reader.readMessages({ topics: [topic] })) {
       topicCount += 1;

@@ -10,8 +10,8 @@ Mutations:
     plan_times        the scoring plan's motion ends before it starts
     plan_band         the scoring plan's settling band is negative
     times_backwards   two consecutive ticks swap their log times on every topic
-    ragged_actuators  one /actuators message has one element fewer in each port
-    ragged_sensors    one /sensors message has one element fewer in each port
+    ragged_actuators  one tick's actuators group has one element fewer in each port
+    ragged_sensors    one tick's sensors group has one element fewer in each port
 
 Everything else (schemas, channels, the other messages, metadata,
 attachments) is copied as it is. Exit status 0, or 2 for bad arguments.
@@ -47,16 +47,18 @@ def plan_mutation(plan: Dict, mutation: str) -> Dict:
     return plan
 
 
-def shortened(schema, data: bytes) -> bytes:
-    """The message `data` of `schema` with one element fewer in each port."""
+def shortened(schema, data: bytes, group: str) -> bytes:
+    """The tick `data` of `schema` with one element fewer in each port of
+    its field `group`."""
     files = descriptor_pb2.FileDescriptorSet.FromString(schema.data)
     pool = descriptor_pool.DescriptorPool()
     for file in files.file:
         pool.Add(file)
     cls = message_factory.GetMessageClass(pool.FindMessageTypeByName(schema.name))
     message = cls.FromString(data)
-    for field in message.DESCRIPTOR.fields:
-        values = getattr(message, field.name)
+    signals = getattr(message, group)
+    for field in signals.DESCRIPTOR.fields:
+        values = getattr(signals, field.name)
         if len(values) > 0:
             del values[-1]
     return message.SerializeToString()
@@ -99,10 +101,10 @@ def main(argv: List[str]) -> int:
                 attachment.data,
             )
         ticks = sorted(
-            {m.log_time for _, c, m in reader.iter_messages() if c.topic == "/plant/state"}
+            {m.log_time for _, c, m in reader.iter_messages() if c.topic == "/tick"}
         )
         swap = {ticks[10]: ticks[11], ticks[11]: ticks[10]}
-        ragged_topic = {"ragged_actuators": "/actuators", "ragged_sensors": "/sensors"}
+        ragged_group = {"ragged_actuators": "actuators", "ragged_sensors": "sensors"}
         cut_done = False
         for schema, channel, message in reader.iter_messages(log_time_order=False):
             log_time, data = message.log_time, message.data
@@ -110,10 +112,11 @@ def main(argv: List[str]) -> int:
                 log_time = swap.get(log_time, log_time)
             if (
                 not cut_done
-                and channel.topic == ragged_topic.get(mutation)
+                and channel.topic == "/tick"
+                and mutation in ragged_group
                 and log_time == ticks[len(ticks) // 2]
             ):
-                data = shortened(schema, data)
+                data = shortened(schema, data, ragged_group[mutation])
                 cut_done = True
             writer.add_message(channel_ids[channel.id], log_time, data, log_time, message.sequence)
         writer.finish()

@@ -20,7 +20,7 @@
 //!       [0.0,0.0],
 //!       [0.007,0.0]
 //!     ],
-//!     "signal": "/plant/state.q[0]",
+//!     "signal": "/tick.plant.q[0]",
 //!     "stride": 7,
 //!     "tolerance": 0.0224
 //!   }

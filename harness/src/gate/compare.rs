@@ -324,7 +324,7 @@ mod tests {
         Snapshot {
             source: "base.json".into(),
             scenario: "s".into(),
-            signal: "/plant/state.q[0]".into(),
+            signal: "/tick.plant.q[0]".into(),
             scores: vec![score("settling_time_s", settling), score("peak", peak)],
             trace: Trace::new(t, y),
         }

@@ -9,7 +9,7 @@ use prost_types::{DescriptorProto, FieldDescriptorProto, FileDescriptorSet};
 use serde_json::Value;
 
 use super::salvage::{Cut, complete_summary, salvage};
-use super::{SignalPath, wire};
+use super::{SignalPath, topics, wire};
 use crate::cosim::seconds;
 
 /// Why a recording could not be read.
@@ -47,6 +47,17 @@ pub struct Recording {
     bytes: Vec<u8>,
     metadata: BTreeMap<String, BTreeMap<String, String>>,
     cut: Option<Cut>,
+    /// Whether the signals are on `/tick` (else a topic per group).
+    ticks: bool,
+}
+
+/// Where a signal group is in a recording.
+struct Source<'a> {
+    /// The topic of its messages.
+    topic: &'a str,
+    /// The field of those messages that holds the group (`plant` of
+    /// `/tick`); `None` where the messages are the group's own.
+    field: Option<&'a str>,
 }
 
 impl Recording {
@@ -91,11 +102,13 @@ impl Recording {
             let record = mcap::read::metadata(&bytes, index).map_err(mcap_error)?;
             metadata.insert(record.name, record.metadata);
         }
+        let ticks = summary.channels.values().any(|c| c.topic == topics::TICK);
         Ok(Recording {
             path: path.to_path_buf(),
             bytes,
             metadata,
             cut,
+            ticks,
         })
     }
 
@@ -117,72 +130,102 @@ impl Recording {
             .ok_or_else(|| self.content(format!("no metadata record `{name}`")))
     }
 
-    /// The ports of signal topic `topic`, in the order recorded (sorted by
+    /// Where signal group `group` (`/tick.plant`, or its topic in a
+    /// recording of a topic per group, `/plant/state`) is in this file; a
+    /// name that is neither is taken as a topic.
+    fn source<'a>(&self, group: &'a str) -> Source<'a> {
+        match topics::group_index(group) {
+            Some(k) if self.ticks => Source {
+                topic: topics::TICK,
+                field: topics::field(topics::FRAME[k]),
+            },
+            Some(k) => Source {
+                topic: topics::LEGACY[k],
+                field: None,
+            },
+            None => Source {
+                topic: group,
+                field: None,
+            },
+        }
+    }
+
+    /// The ports of signal group `group`, in the order recorded (sorted by
     /// name in a recording whose signals are JSON).
-    pub fn ports(&self, topic: &str) -> Result<Vec<String>, ReadError> {
+    pub fn ports(&self, group: &str) -> Result<Vec<String>, ReadError> {
+        let source = self.source(group);
         let stream = mcap::MessageStream::new(&self.bytes).map_err(|e| self.mcap_error(e))?;
         for message in stream {
             let message = message.map_err(|e| self.mcap_error(e))?;
-            if message.channel.topic == topic {
-                let ports =
-                    channel_ports(&message.channel, &message.data).map_err(|e| self.content(e))?;
+            if message.channel.topic == source.topic {
+                let (_, ports) = channel_ports(&message.channel, &message.data, source.field)
+                    .map_err(|e| self.content(e))?;
                 return Ok(ports.into_iter().map(|(name, _)| name).collect());
             }
         }
-        Err(self.content(format!("no messages on {topic}")))
+        Err(self.content(format!("no messages on {group}")))
     }
 
     /// The unit of the element at `path`, as its channel's metadata gives
-    /// it (`description (unit)` per port); `None` where the channel says
-    /// none (a recording whose signals are JSON).
+    /// it (`description (unit)` per port, keyed `group.port` on `/tick`);
+    /// `None` where the channel says none (a recording whose signals are
+    /// JSON).
     pub fn unit(&self, path: &SignalPath) -> Result<Option<String>, ReadError> {
         let summary = mcap::Summary::read(&self.bytes)
             .map_err(|e| self.mcap_error(e))?
             .ok_or_else(|| self.content("no summary".to_string()))?;
+        let source = self.source(&path.group);
         let channel = summary
             .channels
             .values()
-            .find(|c| c.topic == path.topic)
-            .ok_or_else(|| self.content(format!("no channel {}", path.topic)))?;
-        Ok(channel.metadata.get(&path.port).and_then(|text| {
+            .find(|c| c.topic == source.topic)
+            .ok_or_else(|| self.content(format!("no channel {}", source.topic)))?;
+        let key = match source.field {
+            Some(field) => format!("{field}.{}", path.port),
+            None => path.port.clone(),
+        };
+        Ok(channel.metadata.get(&key).and_then(|text| {
             let (_, unit) = text.rsplit_once(" (")?;
             unit.strip_suffix(')').map(str::to_string)
         }))
     }
 
-    /// Port `port` of every message on `topic`: times (s), which must
-    /// increase from message to message, and one vector per message. The topic's messages are settle's protobuf signal
-    /// messages (the port a `repeated double` field of the channel's
-    /// schema) or, as settle recorded them before, JSON objects of arrays.
-    pub fn vectors(&self, topic: &str, port: &str) -> Result<(Vec<f64>, Vec<Vec<f64>>), ReadError> {
+    /// Port `port` of signal group `group` at every tick: times (s), which
+    /// must increase from tick to tick, and one vector per tick. The
+    /// group's messages are settle's protobuf signal messages (the port a
+    /// `repeated double` field of the group's message), within `/tick` or,
+    /// as settle recorded them before, on a topic of their own, protobuf or
+    /// JSON objects of arrays.
+    pub fn vectors(&self, group: &str, port: &str) -> Result<(Vec<f64>, Vec<Vec<f64>>), ReadError> {
+        let source = self.source(group);
         let stream = mcap::MessageStream::new(&self.bytes).map_err(|e| self.mcap_error(e))?;
-        let mut field: Option<(u16, Field)> = None;
+        let mut decoder: Option<(u16, Decoder)> = None;
         let mut times = Vec::new();
         let mut values = Vec::new();
         for message in stream {
             let message = message.map_err(|e| self.mcap_error(e))?;
             let channel = &message.channel;
-            if channel.topic != topic {
+            if channel.topic != source.topic {
                 continue;
             }
-            if field.as_ref().is_none_or(|(id, _)| *id != channel.id) {
-                let decoder =
-                    Field::of(channel, &message.data, port).map_err(|e| self.content(e))?;
-                field = Some((channel.id, decoder));
+            if decoder.as_ref().is_none_or(|(id, _)| *id != channel.id) {
+                let new = Decoder::of(channel, &message.data, source.field, group, port)
+                    .map_err(|e| self.content(e))?;
+                decoder = Some((channel.id, new));
             }
-            let (_, decoder) = field.as_ref().expect("set for this channel above");
+            let (_, decoder) = decoder.as_ref().expect("set for this channel above");
             let vector = decoder
                 .read(&message.data)
-                .map_err(|e| self.content(format!("a message on {topic}: {e}")))?;
+                .map_err(|e| self.content(format!("a message on {group}: {e}")))?;
             times.push(seconds(message.log_time));
             values.push(vector);
         }
         if times.is_empty() {
-            return Err(self.content(format!("no messages on {topic}")));
+            return Err(self.content(format!("no messages on {group}")));
         }
         if let Some(k) = (1..times.len()).find(|&k| times[k] <= times[k - 1]) {
             return Err(self.content(format!(
-                "{topic}: its log times do not increase (t = {} s, then {} s)",
+                "{group}: its log times do not increase (t = {} s, then {} s)",
                 times[k - 1],
                 times[k]
             )));
@@ -192,7 +235,7 @@ impl Recording {
 
     /// The element `path` over time: times (s) and values.
     pub fn series(&self, path: &SignalPath) -> Result<(Vec<f64>, Vec<f64>), ReadError> {
-        let (times, vectors) = self.vectors(&path.topic, &path.port)?;
+        let (times, vectors) = self.vectors(&path.group, &path.port)?;
         let values = vectors
             .iter()
             .map(|v| v.get(path.index).copied())
@@ -216,7 +259,48 @@ impl Recording {
     }
 }
 
-/// Where one port's values are in a signal channel's messages.
+/// Where one port's values are in a signal channel's messages: in the
+/// group's field of each message, if the group is one (`/tick`'s).
+struct Decoder {
+    group: Option<u32>,
+    port: Field,
+}
+
+impl Decoder {
+    /// Port `port` of the group `field` of `channel`'s messages (the
+    /// messages themselves without a field; `first` the first of them),
+    /// or why they have none; `group` names the group in that error.
+    fn of(
+        channel: &mcap::Channel,
+        first: &[u8],
+        field: Option<&str>,
+        group: &str,
+        port: &str,
+    ) -> Result<Self, String> {
+        let (number, ports) = channel_ports(channel, first, field)?;
+        if let Some((_, found)) = ports.iter().find(|(name, _)| name == port) {
+            return Ok(Decoder {
+                group: number,
+                port: found.clone(),
+            });
+        }
+        let names: Vec<&str> = ports.iter().map(|(name, _)| name.as_str()).collect();
+        Err(format!(
+            "{group} has no port `{port}` (its ports: {})",
+            names.join(", ")
+        ))
+    }
+
+    /// The port's values in one message.
+    fn read(&self, data: &[u8]) -> Result<Vec<f64>, String> {
+        match self.group {
+            Some(number) => self.port.read(&wire::message(data, number)?),
+            None => self.port.read(data),
+        }
+    }
+}
+
+/// Where one port's values are in a signal group's message.
 #[derive(Clone)]
 enum Field {
     /// Field `number` of settle's protobuf signal message.
@@ -226,22 +310,7 @@ enum Field {
 }
 
 impl Field {
-    /// Port `port` of `channel`'s messages (`first` the first of them), or
-    /// why they have none.
-    fn of(channel: &mcap::Channel, first: &[u8], port: &str) -> Result<Self, String> {
-        let ports = channel_ports(channel, first)?;
-        if let Some((_, field)) = ports.iter().find(|(name, _)| name == port) {
-            return Ok(field.clone());
-        }
-        let names: Vec<&str> = ports.iter().map(|(name, _)| name.as_str()).collect();
-        Err(format!(
-            "{} has no port `{port}` (its ports: {})",
-            channel.topic,
-            names.join(", ")
-        ))
-    }
-
-    /// The port's values in one message.
+    /// The port's values in one group's message.
     fn read(&self, data: &[u8]) -> Result<Vec<f64>, String> {
         match self {
             Field::Protobuf(number) => wire::doubles(data, *number),
@@ -257,43 +326,72 @@ impl Field {
     }
 }
 
-/// The ports of a signal channel and where each is in its messages: from
-/// the schema of a protobuf channel, in the order recorded; from the keys
-/// of the first message (`first`) of a JSON one, sorted. An error names what
-/// the channel holds if it is no signal channel.
-fn channel_ports(channel: &mcap::Channel, first: &[u8]) -> Result<Vec<(String, Field)>, String> {
+/// The ports of a signal group and where each is in its messages, with the
+/// number of the group's field in `channel`'s messages if `field` names
+/// one: from the schema of a protobuf channel, in the order recorded; from
+/// the keys of the first message (`first`) of a JSON one, sorted. An error
+/// names what the channel holds if it holds no such group.
+fn channel_ports(
+    channel: &mcap::Channel,
+    first: &[u8],
+    field: Option<&str>,
+) -> Result<(Option<u32>, Vec<(String, Field)>), String> {
     let topic = &channel.topic;
     let schema = channel.schema.as_deref();
     let schema_name = schema.map_or("no schema", |s| s.name.as_str());
     let not_signals = || {
         format!(
-            "{topic} holds {} messages ({schema_name}), not a signal topic",
-            channel.message_encoding
+            "{topic} holds {} messages ({schema_name}), not {}",
+            channel.message_encoding,
+            field.map_or("a signal topic".to_string(), |f| format!("a signal group {f}"))
         )
     };
-    match (channel.message_encoding.as_str(), schema) {
-        ("protobuf", Some(schema)) => {
-            let fields = signal_fields(&schema.data, &schema.name)
-                .map_err(|e| format!("{topic}'s schema {}: {e}", schema.name))?;
-            if fields.is_empty() {
+    match (channel.message_encoding.as_str(), schema, field) {
+        ("protobuf", Some(schema), _) => {
+            let in_schema = |e: String| format!("{topic}'s schema {}: {e}", schema.name);
+            let (number, message) = match field {
+                Some(field) => {
+                    let (number, message) =
+                        group_field(&schema.data, &schema.name, field).map_err(in_schema)?;
+                    (Some(number), message)
+                }
+                None => (None, schema.name.clone()),
+            };
+            let fields = signal_fields(&schema.data, &message).map_err(in_schema)?;
+            if fields.is_empty() && field.is_none() {
                 return Err(not_signals());
             }
-            Ok(fields
+            let ports = fields
                 .into_iter()
                 .map(|(name, number)| (name, Field::Protobuf(number)))
-                .collect())
+                .collect();
+            Ok((number, ports))
         }
-        ("json", _) => {
+        ("json", _, None) => {
             let value: Value = serde_json::from_slice(first)
                 .map_err(|e| format!("a message on {topic} is not JSON: {e}"))?;
             let object = value.as_object().ok_or_else(not_signals)?;
-            Ok(object
+            let ports = object
                 .keys()
                 .map(|k| (k.clone(), Field::Json(k.clone())))
-                .collect())
+                .collect();
+            Ok((None, ports))
         }
         _ => Err(not_signals()),
     }
+}
+
+/// The number and the message type (package and message) of the message
+/// field `field` of message `name` in a serialized `FileDescriptorSet`.
+fn group_field(data: &[u8], name: &str, field: &str) -> Result<(u32, String), String> {
+    let message = message_type(data, name)?;
+    let found = message
+        .field
+        .iter()
+        .find(|f| f.name() == field && f.r#type() == Type::Message)
+        .ok_or_else(|| format!("{name} has no message field {field}"))?;
+    let number = u32::try_from(found.number()).map_err(|_| format!("field {field}'s number"))?;
+    Ok((number, found.type_name().trim_start_matches('.').to_string()))
 }
 
 /// The message `name` (package and message, `settle.PlantState`) of a
@@ -343,11 +441,23 @@ mod tests {
     /// A recording of two messages on `/plant/state`, in `encoding` with
     /// `schema` (name, encoding, data), written by the mcap crate alone.
     fn recording(encoding: &str, schema: (&str, &str, &[u8]), messages: [&[u8]; 2]) -> Recording {
+        recording_on("/plant/state", &BTreeMap::new(), encoding, schema, messages)
+    }
+
+    /// A recording of two messages on `topic`, its channel's metadata
+    /// `metadata`, otherwise as [`recording`].
+    fn recording_on(
+        topic: &str,
+        metadata: &BTreeMap<String, String>,
+        encoding: &str,
+        schema: (&str, &str, &[u8]),
+        messages: [&[u8]; 2],
+    ) -> Recording {
         let mut mcap = mcap::Writer::new(Cursor::new(Vec::new())).unwrap();
         let (name, schema_encoding, data) = schema;
         let schema_id = mcap.add_schema(name, schema_encoding, data).unwrap();
         let channel = mcap
-            .add_channel(schema_id, "/plant/state", encoding, &BTreeMap::new())
+            .add_channel(schema_id, topic, encoding, metadata)
             .unwrap();
         for (k, data) in messages.into_iter().enumerate() {
             let t_ns = k as u64 * 1_000_000;
@@ -390,7 +500,7 @@ mod tests {
             wire::encode(&models::port::Signals::new(&layout, values), &mut out);
             out
         };
-        let schema = schema::frame("settle.PlantState", &layout);
+        let schema = schema::file_set("settle", vec![schema::signals_message("PlantState", &layout)]);
         let (a, b) = (encoded(&[0.1, -2.0, 3.0]), encoded(&[0.2, -1.0, 4.0]));
         let protobuf = recording(
             "protobuf",
@@ -399,6 +509,51 @@ mod tests {
         );
         assert_eq!(protobuf.ports("/plant/state").unwrap(), ["q", "tau"]);
         assert_eq!(protobuf.vectors("/plant/state", "q").unwrap(), (t_s, q));
+    }
+
+    #[test]
+    fn a_tick_holds_every_group_and_reads_as_a_topic_per_group_did() {
+        use models::port::{Layout, Port, Signals};
+        let layouts: [Layout; 6] = std::array::from_fn(|k| match k {
+            1 => Layout::new(vec![
+                Port::new("q", "rad", 2, "angle"),
+                Port::new("tau", "N·m", 1, "torque"),
+            ]),
+            _ => Layout::new(vec![]),
+        });
+        let tick = |values: &[f64]| {
+            let (mut group, mut out) = (Vec::new(), Vec::new());
+            for (k, layout) in layouts.iter().enumerate() {
+                let group_values = if k == 1 { values } else { &[] };
+                wire::encode(&Signals::new(layout, group_values), &mut group);
+                wire::put_message(&mut out, schema::field_number(k), &group);
+            }
+            out
+        };
+        let (a, b) = (tick(&[0.1, -2.0, 3.0]), tick(&[0.2, -1.0, 4.0]));
+        let schema = schema::tick(&layouts);
+        let r = recording_on(
+            "/tick",
+            &schema::ports(&layouts),
+            "protobuf",
+            (schema::TICK, "protobuf", &schema),
+            [&a, &b],
+        );
+        assert_eq!(r.ports("/tick.plant").unwrap(), ["q", "tau"]);
+        assert_eq!(r.ports("/tick.sensors").unwrap(), Vec::<String>::new());
+        let expected = (vec![0.0, 0.001], vec![vec![0.1, -2.0], vec![0.2, -1.0]]);
+        assert_eq!(r.vectors("/tick.plant", "q").unwrap(), expected);
+        // The plan of a recording with a topic per group names a group by
+        // its topic: the same group.
+        assert_eq!(r.vectors("/plant/state", "q").unwrap(), expected);
+        let unit = |path: &str| r.unit(&SignalPath::parse(path).unwrap()).unwrap();
+        assert_eq!(unit("/tick.plant.tau[0]").as_deref(), Some("N·m"));
+        assert_eq!(unit("/plant/state.q[1]").as_deref(), Some("rad"));
+        let error = r.vectors("/tick.plant", "qd").err().unwrap().to_string();
+        assert!(
+            error.ends_with("/tick.plant has no port `qd` (its ports: q, tau)"),
+            "{error}"
+        );
     }
 
     #[test]
@@ -424,7 +579,7 @@ mod tests {
     #[test]
     fn a_message_that_breaks_its_schema_fails_the_read_with_where() {
         let layout = models::port::Layout::new(vec![models::port::Port::new("q", "rad", 1, "")]);
-        let schema = schema::frame("settle.PlantState", &layout);
+        let schema = schema::file_set("settle", vec![schema::signals_message("PlantState", &layout)]);
         let good = [0x0a, 8, 0, 0, 0, 0, 0, 0, 0xf0, 0x3f];
         let cut: &[u8] = &good[..6];
         let bad = recording(

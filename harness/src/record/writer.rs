@@ -75,7 +75,7 @@ pub(super) fn write_options() -> WriteOptions {
 /// Records a run to MCAP as an [`Observer`] of the master.
 pub struct Recorder<W: Write + Seek> {
     mcap: mcap::Writer<W>,
-    frame_channels: [u16; 6],
+    tick: u16,
     events: u16,
     metrics: u16,
     /// `/tf`, for plants with a 3D picture.
@@ -83,6 +83,8 @@ pub struct Recorder<W: Write + Seek> {
     sequence: u32,
     flush: Every,
     buffer: Vec<u8>,
+    /// One group of a tick, encoded.
+    group: Vec<u8>,
 }
 
 /// The `/tf` channel, the bodies it shows and when it is next written.
@@ -127,18 +129,7 @@ impl<W: Write + Seek> Recorder<W> {
         info: &RunInfo,
     ) -> Result<Self, RecordError> {
         let mut mcap = write_options().create(sink)?;
-        let titles = [
-            "settle.Reference",
-            "settle.PlantState",
-            "settle.Sensors",
-            "settle.Command",
-            "settle.Actuators",
-            "settle.ControlInternal",
-        ];
-        let mut frame_channels = [0; 6];
-        for (k, topic) in topics::FRAME.iter().enumerate() {
-            frame_channels[k] = add_signal_channel(&mut mcap, topic, titles[k], &layouts[k])?;
-        }
+        let tick = add_tick_channel(&mut mcap, layouts)?;
         let events = add_protobuf_channel::<Log, _>(&mut mcap, topics::EVENTS)?;
         let metrics = add_json_channel(&mut mcap, topics::METRICS, &schema::metrics())?;
         let tf = match tf_schedule(bodies) {
@@ -165,13 +156,14 @@ impl<W: Write + Seek> Recorder<W> {
         })?;
         let mut recorder = Recorder {
             mcap,
-            frame_channels,
+            tick,
             events,
             metrics,
             tf,
             sequence: 0,
             flush: Every::new(FLUSH_INTERVAL_NS, FLUSH_INTERVAL_NS),
-            buffer: Vec::with_capacity(256),
+            buffer: Vec::with_capacity(1024),
+            group: Vec::with_capacity(256),
         };
         if let Some(scene) = scene {
             recorder.write_protobuf(scene, 0, &scene::scene_update(0, bodies))?;
@@ -245,17 +237,19 @@ impl<W: Write + Seek> Recorder<W> {
         self.write_protobuf(self.events, t_ns, &scene::log(t_ns, level, message))
     }
 
-    /// Writes one tick.
+    /// Writes one tick: a `settle.Tick` on `/tick`, a field per group.
     pub(super) fn write_frame(&mut self, frame: &Frame) -> Result<(), RecordError> {
         let parts = frame.signals();
+        self.buffer.clear();
         for (k, signals) in parts.iter().enumerate() {
             // Sensors and actuators often pass their signals through
-            // untouched: then the previous part's encoding is this one's too.
+            // untouched: then the previous group's encoding is this one's too.
             if k == 0 || !same_signals(&parts[k - 1], signals) {
-                wire::encode(signals, &mut self.buffer);
+                wire::encode(signals, &mut self.group);
             }
-            self.write(self.frame_channels[k], frame.t_ns)?;
+            wire::put_message(&mut self.buffer, schema::field_number(k), &self.group);
         }
+        self.write(self.tick, frame.t_ns)?;
         if let Some(tf) = &mut self.tf
             && tf.schedule.serve(frame.t_ns)
         {
@@ -296,17 +290,14 @@ fn add_json_channel<W: Write + Seek>(
     Ok(mcap.add_channel(schema_id, topic, "json", &BTreeMap::new())?)
 }
 
-/// Adds the protobuf channel of a per-tick topic, its messages `name` in
-/// `layout` ([`schema::frame`]), each port's description and unit in the
-/// channel's metadata.
-fn add_signal_channel<W: Write + Seek>(
+/// Adds the `/tick` channel, its groups in `layouts` ([`schema::tick`]),
+/// each port's description and unit in the channel's metadata.
+fn add_tick_channel<W: Write + Seek>(
     mcap: &mut mcap::Writer<W>,
-    topic: &str,
-    name: &str,
-    layout: &Layout,
+    layouts: &[Layout; 6],
 ) -> Result<u16, RecordError> {
-    let schema_id = mcap.add_schema(name, "protobuf", &schema::frame(name, layout))?;
-    Ok(mcap.add_channel(schema_id, topic, "protobuf", &schema::ports(layout))?)
+    let schema_id = mcap.add_schema(schema::TICK, "protobuf", &schema::tick(layouts))?;
+    Ok(mcap.add_channel(schema_id, topics::TICK, "protobuf", &schema::ports(layouts))?)
 }
 
 /// Adds a protobuf channel on `topic` for the Foxglove message `M`, with

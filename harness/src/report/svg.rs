@@ -321,11 +321,11 @@ mod tests {
 
     #[test]
     fn the_longest_legend_label_ends_inside_the_plot() {
-        let long = "/plant/state.payload_acceleration[0]";
+        let long = "/tick.plant.payload_acceleration[0]";
         let svg = Plot::new("t", "x", "y")
             .with(long, vec![0.0, 1.0], vec![0.0, 1.0], Style::Line)
             .with(
-                "/reference.q[0]",
+                "/tick.reference.q[0]",
                 vec![0.0, 1.0],
                 vec![1.0, 0.0],
                 Style::Line,

@@ -622,11 +622,11 @@ pub struct ActuatorSpec {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct ScoreSettings {
-    /// The scored signal, as a plot path `TOPIC.PORT[INDEX]`.
+    /// The scored signal, as a plot path `GROUP.PORT[INDEX]`.
     pub signal: String,
     /// What it should follow: a plot path, or a constant (`target = 0.0`
     /// for a deflection or an acceleration that should die out);
-    /// `/reference.q[INDEX]` of the same index if absent.
+    /// `/tick.reference.q[INDEX]` of the same index if absent.
     pub target: Option<Target>,
     /// Settling band as a fraction of the step, in (0, 1).
     pub settling_band: f64,
@@ -635,7 +635,7 @@ pub struct ScoreSettings {
 impl Default for ScoreSettings {
     fn default() -> Self {
         ScoreSettings {
-            signal: "/plant/state.q[0]".into(),
+            signal: "/tick.plant.q[0]".into(),
             target: None,
             settling_band: 0.02,
         }
@@ -646,7 +646,7 @@ impl Default for ScoreSettings {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(untagged)]
 pub enum Target {
-    /// A recorded element, `TOPIC.PORT[INDEX]`.
+    /// A recorded element, `GROUP.PORT[INDEX]`.
     Signal(String),
     /// A constant value.
     Value(f64),
