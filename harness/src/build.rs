@@ -178,7 +178,7 @@ pub fn clock(scenario: &Scenario) -> Clock {
     }
 }
 
-/// The layouts of the per-tick topics of `run`, in
+/// The layouts of the signal groups of `run`, in
 /// [`crate::cosim::Frame`]'s order.
 pub fn recorded_layouts(run: &Run) -> [Layout; 6] {
     let outputs = run.plant.outputs().clone();

@@ -326,6 +326,9 @@ impl Field {
     }
 }
 
+/// The ports of a signal group, each with where it is in the group's message.
+type Ports = Vec<(String, Field)>;
+
 /// The ports of a signal group and where each is in its messages, with the
 /// number of the group's field in `channel`'s messages if `field` names
 /// one: from the schema of a protobuf channel, in the order recorded; from
@@ -335,7 +338,7 @@ fn channel_ports(
     channel: &mcap::Channel,
     first: &[u8],
     field: Option<&str>,
-) -> Result<(Option<u32>, Vec<(String, Field)>), String> {
+) -> Result<(Option<u32>, Ports), String> {
     let topic = &channel.topic;
     let schema = channel.schema.as_deref();
     let schema_name = schema.map_or("no schema", |s| s.name.as_str());
