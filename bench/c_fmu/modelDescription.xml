@@ -95,6 +95,12 @@
                     variability="discrete" initial="calculated" description="Whether v > 0">
       <Boolean/>
     </ScalarVariable>
+    <!-- 12 -->
+    <ScalarVariable name="direction" valueReference="0" causality="output"
+                    variability="discrete" initial="calculated"
+                    description="The sign of v: right, left or at rest">
+      <String/>
+    </ScalarVariable>
   </ModelVariables>
 
   <ModelStructure>
@@ -104,12 +110,14 @@
       <Unknown index="3" dependencies=""/>
       <Unknown index="10" dependencies=""/>
       <Unknown index="11" dependencies=""/>
+      <Unknown index="12" dependencies=""/>
     </Outputs>
     <InitialUnknowns>
       <Unknown index="2" dependencies="7"/>
       <Unknown index="3" dependencies=""/>
       <Unknown index="10" dependencies=""/>
       <Unknown index="11" dependencies=""/>
+      <Unknown index="12" dependencies=""/>
     </InitialUnknowns>
   </ModelStructure>
 </fmiModelDescription>

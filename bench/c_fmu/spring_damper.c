@@ -4,8 +4,9 @@
  *     m x'' + c x' + k x = force
  *
  * Input `force` (N); outputs `x` (m) and `v` (m/s), the Integer
- * `crossings` (how many times x has changed sign) and the Boolean
- * `moving_right` (v > 0); parameters `mass_kg`,
+ * `crossings` (how many times x has changed sign), the Boolean
+ * `moving_right` (v > 0) and the String `direction` ("right", "left" or
+ * "at rest", the sign of v); parameters `mass_kg`,
  * `stiffness_n_per_m`, `damping_ns_per_m` and the initial position `x0_m`
  * (the mass starts at rest). Each fmi2DoStep(t, h) takes one semi-implicit
  * (symplectic) Euler step of size h with the force held over it:
@@ -63,6 +64,7 @@ enum {
 #define VR_CROSSINGS 0
 #define VR_ENDS_SIMULATION 0
 #define VR_MOVING_RIGHT 1
+#define VR_DIRECTION 0
 
 /* The start values, by value reference. */
 static const fmi2Real START[N_VARIABLES] = {
@@ -425,8 +427,21 @@ fmi2Status fmi2GetBoolean(fmi2Component c, const fmi2ValueReference vr[], size_t
 
 fmi2Status fmi2GetString(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
                          fmi2String value[]) {
-    (void)value;
-    return no_variables(c, "fmi2GetString", vr, nvr);
+    Instance *inst = c;
+    if (!allowed(inst, "fmi2GetString",
+                 MODE_INITIALIZATION | MODE_STEP_COMPLETE | MODE_STEP_FAILED | MODE_TERMINATED |
+                     MODE_ERROR)) {
+        return fail(inst);
+    }
+    for (size_t i = 0; i < nvr; i++) {
+        if (vr[i] != VR_DIRECTION) {
+            LOG_ERROR(inst, "fmi2GetString: no String variable has value reference %u", vr[i]);
+            return fail(inst);
+        }
+        const fmi2Real v = inst->values[VR_V];
+        value[i] = v > 0.0 ? "right" : v < 0.0 ? "left" : "at rest";
+    }
+    return fmi2OK;
 }
 
 fmi2Status fmi2SetInteger(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,

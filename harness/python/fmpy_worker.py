@@ -13,8 +13,8 @@ Frames in both directions: a u32 little-endian payload length, then the payload.
 Worker → harness, sent once right after start: `R` + UTF-8 JSON `{"python": "3.11.7", "fmpy": "0.3.32"}` (ready). If `import fmpy` fails it sends `E` + a message saying fmpy is not installed in <sys.executable> and how to fix it, then exits 1.
 
 Harness → worker:
-- `I` (init) + UTF-8 JSON: `{"fmu": "/abs/path/x.fmu", "instance": "settle", "start_time_s": 0.0, "real": [[vr, value], ...], "integer": [[vr, value], ...], "boolean": [[vr, true], ...], "string": [[vr, "s"], ...], "inputs": [vr, ...], "outputs": [vr, ...], "integer_outputs": [vr, ...], "boolean_outputs": [vr, ...]}` — parameters/start values by type, then the value references of the Real inputs and of the Real, Integer (Enumeration included) and Boolean outputs that each step exchanges, in order (the two last lists may be absent: none). The worker: reads the model description (fmpy.read_model_description), extracts the FMU to a temporary folder (fmpy.extract), constructs fmpy.fmi2.FMU2Slave, instantiate(), setupExperiment(startTime=start_time_s), enterInitializationMode(), sets the start values/parameters with setReal/setInteger/setBoolean/setString, exitInitializationMode(), then gets the outputs. Reply: `V` + n_out f64 (the outputs at the start time), or `E` + message.
-- `S` (step) + f64 t, f64 h, then n_in f64 input values. The worker sets the inputs, calls doStep(t, h), gets the outputs. Reply `V` + n_out f64 (the Real outputs, then the Integer ones, then the Boolean ones as 1.0 or 0.0, each list in its order), or `E` + a message that names the failing call (e.g. `fmi2DoStep at t = 0.25 s returned fmi2Error`) plus any FMU log messages captured since the last step. When doStep returns fmi2Discard and fmi2GetBooleanStatus(fmi2Terminated) says the FMU ended the simulation, the reply is `T` + f64 t_last (fmi2GetRealStatus(fmi2LastSuccessfulTime)) + n_out f64 (the outputs at t_last); a discard without termination is an `E` that says so.
+- `I` (init) + UTF-8 JSON: `{"fmu": "/abs/path/x.fmu", "instance": "settle", "start_time_s": 0.0, "real": [[vr, value], ...], "integer": [[vr, value], ...], "boolean": [[vr, true], ...], "string": [[vr, "s"], ...], "inputs": [vr, ...], "outputs": [vr, ...], "integer_outputs": [vr, ...], "boolean_outputs": [vr, ...], "string_outputs": [vr, ...]}` — parameters/start values by type, then the value references of the Real inputs and of the Real, Integer (Enumeration included), Boolean and String outputs that each step exchanges, in order (the three last lists may be absent: none). The worker: reads the model description (fmpy.read_model_description), extracts the FMU to a temporary folder (fmpy.extract), constructs fmpy.fmi2.FMU2Slave, instantiate(), setupExperiment(startTime=start_time_s), enterInitializationMode(), sets the start values/parameters with setReal/setInteger/setBoolean/setString, exitInitializationMode(), then gets the outputs. Reply: `V` + n_out f64 (the outputs at the start time) and the strings, or `E` + message.
+- `S` (step) + f64 t, f64 h, then n_in f64 input values. The worker sets the inputs, calls doStep(t, h), gets the outputs. Reply `V` + n_out f64 (the Real outputs, then the Integer ones, then the Boolean ones as 1.0 or 0.0, each list in its order), then per String output a u32 byte length and its UTF-8 bytes, or `E` + a message that names the failing call (e.g. `fmi2DoStep at t = 0.25 s returned fmi2Error`) plus any FMU log messages captured since the last step. When doStep returns fmi2Discard and fmi2GetBooleanStatus(fmi2Terminated) says the FMU ended the simulation, the reply is `T` + f64 t_last (fmi2GetRealStatus(fmi2LastSuccessfulTime)) + n_out f64 and the strings (the outputs at t_last); a discard without termination is an `E` that says so.
 - `Q` (quit): terminate() and freeInstance() if instantiated, remove the extracted folder, reply `O` (empty body), exit 0. On EOF on stdin: same cleanup, exit 0.
 After an `E` the worker stays alive and answers further frames (the harness will send `Q`).
 
@@ -256,6 +256,7 @@ class Plant:
         of_type = {
             "inputs": ("Real",), "outputs": ("Real",),
             "integer_outputs": ("Integer", "Enumeration"), "boolean_outputs": ("Boolean",),
+            "string_outputs": ("String",),
         }
         for kind, types in of_type.items():
             known = {v.valueReference for v in md.modelVariables if v.type in types}
@@ -279,10 +280,11 @@ class Plant:
                 self._call(setter, [vr for vr, _ in pairs], [value for _, value in pairs])
         self._call(self.fmu.exitInitializationMode)
         self._prepare_step(request["inputs"], request["outputs"],
-                           request.get("integer_outputs", []), request.get("boolean_outputs", []))
+                           request.get("integer_outputs", []), request.get("boolean_outputs", []),
+                           request.get("string_outputs", []))
         self._call(self._get_outputs)
         self.step_body_len = 8 * (2 + self.n_in)
-        write_all(self.reply_frame)
+        self._send_values()
 
     def _call(self, function, *args, **kwargs):
         """Call an fmpy function, turning fmpy's FMICallException into an
@@ -293,12 +295,13 @@ class Plant:
             self.worst_status = max(self.worst_status, e.status)
             raise FmuCallError(e.function, e.status) from e
 
-    def _prepare_step(self, inputs: list, outputs: list, integers: list, booleans: list) -> None:
+    def _prepare_step(self, inputs: list, outputs: list, integers: list, booleans: list,
+                      strings: list) -> None:
         """The step's ctypes arrays: t, h and the inputs view the request
         buffer, the Real outputs view a preallocated reply frame, the
         Integer and Boolean ones have arrays of their own and are copied
-        into the frame after them."""
-        from fmpy.fmi2 import fmi2Boolean, fmi2Integer, fmi2Real, fmi2ValueReference
+        into the frame after them, the String ones have theirs."""
+        from fmpy.fmi2 import fmi2Boolean, fmi2Integer, fmi2Real, fmi2String, fmi2ValueReference
 
         buffer = self._channel.buffer
         self.n_in, self.n_real = len(inputs), len(outputs)
@@ -312,6 +315,10 @@ class Plant:
              (fmi2Boolean * len(vrs))())
             for vrs in (booleans,) if vrs
         ]
+        self.string_outputs = None
+        if strings:
+            self.string_outputs = ((fmi2ValueReference * len(strings))(*strings), len(strings),
+                                   (fmi2String * len(strings))())
         if BODY_AT + 8 * (2 + self.n_in) > len(buffer):
             raise ProtocolError(f"init: a step frame with {self.n_in} inputs does not fit "
                                 f"the {len(buffer)}-byte frame buffer")
@@ -335,6 +342,29 @@ class Plant:
             for value in values:
                 out[k] = value
                 k += 1
+        if self.string_outputs is not None:
+            vrs, n, values = self.string_outputs
+            fmu.fmi2GetString(fmu.component, vrs, n, values)
+
+    def _strings(self) -> bytes:
+        """The String outputs got last, each a u32 byte length and its bytes."""
+        if self.string_outputs is None:
+            return b""
+        vrs, _, values = self.string_outputs
+        parts = []
+        for vr, value in zip(vrs, values):
+            if value is None:
+                raise ProtocolError(f"fmi2GetString gave no string for value reference {vr}")
+            parts.append(struct.pack("<I", len(value)) + value)
+        return b"".join(parts)
+
+    def _send_values(self) -> None:
+        """Reply `V` with the outputs got last: the preallocated frame, or
+        the numbers and the String outputs after them."""
+        if self.string_outputs is None:
+            write_all(self.reply_frame)
+        else:
+            send(b"V", bytes(self.out_values) + self._strings())
 
     # --- step -------------------------------------------------------------------
 
@@ -357,7 +387,7 @@ class Plant:
                 self._ended(t)
                 return
             raise self.failure from e
-        write_all(self.reply_frame)
+        self._send_values()
 
     def _ended(self, t: float) -> None:
         """After fmi2DoStep from `t` returned fmi2Discard: reply `T` with the
@@ -382,7 +412,7 @@ class Plant:
         self._call(fmu.fmi2GetRealStatus, fmu.component, fmi2LastSuccessfulTime,
                    ctypes.byref(t_last))
         self._call(self._get_outputs)
-        send(b"T", struct.pack("<d", t_last.value) + bytes(self.out_values))
+        send(b"T", struct.pack("<d", t_last.value) + bytes(self.out_values) + self._strings())
 
     def _step_problem(self, body_length: int) -> str:
         if self.failure is not None:

@@ -8,6 +8,7 @@
 //! if the plant did not start: Failed { 0, reason }, before any sample
 //! for j = 0, 1, …, J (J·h = duration):
 //!     y  ← plant.output()                      // the plant's state at t_j
+//!     notices ← plant.notices()                // logged as events at t_j
 //!     if observer.wants_poses(t_j): poses ← plant.poses()
 //!     if y is not finite or |y| > limit: Failed { t_j, reason }
 //!     m  ← sensors.measure(y)                  // noise, quantization, delay
@@ -291,6 +292,7 @@ struct Buffers {
     applied: Vec<f64>,
     internal: Vec<f64>,
     poses: Vec<Pose>,
+    notices: Vec<String>,
 }
 
 /// Runs `run` to its end or its failure, showing every tick to `observer`
@@ -319,6 +321,7 @@ pub fn simulate_until(run: &mut Run, observer: &mut dyn Observer, stop: &Stop) -
         applied: command_layout.zeros(),
         internal: internal_layout.zeros(),
         poses: vec![Pose::IDENTITY; run.plant.bodies().len()],
+        notices: Vec::new(),
     };
     let ticks = clock.duration_ns / clock.step_ns;
     let substep_s = seconds(clock.step_ns) / f64::from(clock.plant_substeps);
@@ -346,6 +349,7 @@ pub fn simulate_until(run: &mut Run, observer: &mut dyn Observer, stop: &Stop) -
         let t_ns = j * clock.step_ns;
         let t_s = seconds(t_ns);
         run.plant.output(&mut b.output);
+        run.plant.notices(&mut b.notices);
         if observer.wants_poses(t_ns) {
             run.plant.poses(&mut b.poses);
         }
@@ -393,6 +397,7 @@ pub fn simulate_until(run: &mut Run, observer: &mut dyn Observer, stop: &Stop) -
             .iter()
             .filter(|(at, _)| crossed(*at, t_ns, clock.step_ns))
             .map(|(_, what)| (Level::Info, what.to_string()))
+            .chain(b.notices.drain(..).map(|n| (Level::Info, format!("plant: {n}"))))
             .chain(changes.into_iter().map(|c| (Level::Warning, c)));
         for (level, message) in events {
             if let Err(e) = observer.event(t_ns, level, &message) {

@@ -147,15 +147,18 @@ pub struct Outputs {
     pub integer: Vec<u32>,
     /// Got with `fmi2GetBoolean`.
     pub boolean: Vec<u32>,
+    /// Got with `fmi2GetString`, kept as text beside the numbers
+    /// ([`Backend::strings`]).
+    pub string: Vec<u32>,
 }
 
 impl Outputs {
-    /// How many values a step gets.
+    /// How many numbers a step gets (the strings apart).
     pub fn len(&self) -> usize {
         self.real.len() + self.integer.len() + self.boolean.len()
     }
 
-    /// Whether a step gets none.
+    /// Whether a step gets no numbers.
     pub fn is_empty(&self) -> bool {
         self.len() == 0
     }
@@ -172,6 +175,10 @@ pub trait Backend: Send {
         inputs: &[f64],
         outputs: &mut [f64],
     ) -> Result<Stepped, String>;
+
+    /// The String outputs ([`Outputs::string`]) got after the last step,
+    /// or at the start before any, in order.
+    fn strings(&self) -> &[String];
 }
 
 /// Where a communication step ended.

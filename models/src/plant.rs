@@ -60,6 +60,10 @@ pub trait Plant: Send {
     fn started(&self) -> Result<(), PlantError> {
         Ok(())
     }
+    /// Appends to `out` what the plant has to say since it was last asked,
+    /// for the run's log (an FMU's String output that changed); plants
+    /// built in-process say nothing.
+    fn notices(&mut self, _out: &mut Vec<String>) {}
     /// The substeps a communication step of `step_s` needs for the plant's
     /// integration to be stable and accurate (one for a plant that chooses
     /// its own integration steps).

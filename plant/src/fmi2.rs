@@ -137,6 +137,14 @@ pub type fmi2GetInteger = unsafe extern "C" fn(
     usize,
     *mut fmi2Integer,
 ) -> fmi2Status;
+/// `fmi2GetStringTYPE`: the FMU writes a pointer to each value, valid
+/// until its next call.
+pub type fmi2GetString = unsafe extern "C" fn(
+    fmi2Component,
+    *const fmi2ValueReference,
+    usize,
+    *mut fmi2String,
+) -> fmi2Status;
 /// `fmi2SetRealTYPE`.
 pub type fmi2SetReal = unsafe extern "C" fn(
     fmi2Component,

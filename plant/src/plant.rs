@@ -124,7 +124,9 @@ impl PlantSpec {
 /// plant, made before the run. `inputs` maps each input port the
 /// controller's command is laid into (`tau`) to the FMU's Real inputs, one
 /// per element; `outputs` maps each measured port (`q`, `theta`, …) to
-/// the FMU's Real outputs; `start` sets parameters and start values by name.
+/// the FMU's Real, Integer, Enumeration or Boolean outputs; `events` names
+/// String outputs whose changes go to the run's log; `start` sets
+/// parameters and start values by name.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct FmuPlantSpec {
@@ -146,8 +148,12 @@ pub struct FmuPlantSpec {
     /// FMU that runs open loop).
     #[serde(default)]
     pub inputs: BTreeMap<String, Vec<String>>,
-    /// Output port → the FMU's Real outputs, one per element.
+    /// Output port → the FMU's outputs, one per element.
     pub outputs: BTreeMap<String, Vec<String>>,
+    /// String outputs (or locals) written to the run's `/events` as
+    /// `name = "value"` at the first tick and whenever they change.
+    #[serde(default)]
+    pub events: Vec<String>,
     /// Parameters and start values by variable name.
     #[serde(default)]
     pub start: BTreeMap<String, StartValue>,

@@ -779,6 +779,85 @@ fn integer_and_boolean_outputs_are_ports_like_real_ones_on_both_backends() {
 }
 
 #[test]
+fn a_string_output_is_logged_on_events_whenever_it_changes_on_both_backends() {
+    if crate::skip(crate::Needs::Python) {
+        return;
+    }
+    // The C FMU's String `direction` names the sign of v. Released at rest
+    // from x = 0.1 m, the mass is "at rest" at t = 0, moves left, and turns
+    // where v = 0, at t = kπ/ω_d (π/ω_d = 0.316 s): 9 turns in 3 s. The log
+    // must hold one entry at each tick where the recorded v changes sign,
+    // and no other from the plant.
+    use foxglove::Decode;
+    let w = Workdir::new();
+    let fmu = spring_damper_c(&w);
+    let mut logs = Vec::new();
+    for backend in ["native", "fmpy"] {
+        let scenario = free_response(&fmu, backend).replace(
+            r#"outputs = { x = ["x"], v = ["v"] }"#,
+            "outputs = { x = [\"x\"], v = [\"v\"] }\nevents = [\"direction\"]",
+        );
+        w.write(&format!("{backend}.toml"), &scenario);
+        let file = w.path().join(format!("{backend}.mcap"));
+        run(&w, &format!("{backend}.toml"), &format!("{backend}.mcap"), 0);
+        let said: Vec<(u64, String)> = crate::payloads(&file)["/events"]
+            .iter()
+            .map(|(t_ns, data)| {
+                let log = foxglove::messages::Log::decode(&data[..]).unwrap();
+                (*t_ns, log.message)
+            })
+            .filter(|(_, message)| message.starts_with("plant: "))
+            .collect();
+        let word = |v: f64| match v {
+            v if v > 0.0 => "right",
+            v if v < 0.0 => "left",
+            _ => "at rest",
+        };
+        let ticks = states(&file);
+        let expected: Vec<(u64, String)> = (0..ticks.len())
+            .filter(|&j| j == 0 || word(ticks[j - 1]["v"][0]) != word(ticks[j]["v"][0]))
+            .map(|j| {
+                let now = word(ticks[j]["v"][0]);
+                (j as u64 * 1_000_000, format!("plant: direction = {now:?}"))
+            })
+            .collect();
+        assert_eq!(said, expected, "{backend}");
+        assert_eq!(said.len(), 2 + 9, "at rest, left, then 9 turns: {said:?}");
+        logs.push(said);
+    }
+    assert_eq!(logs[0], logs[1], "the backends log alike");
+}
+
+#[test]
+fn a_string_output_is_no_port_and_a_real_one_no_event() {
+    if crate::skip(crate::Needs::Python) {
+        return;
+    }
+    let w = Workdir::new();
+    let fmu = spring_damper_c(&w);
+    let free = free_response(&fmu, "native");
+    let cases = [
+        (
+            free.replace(r#"v = ["v"] }"#, r#"v = ["v"], d = ["direction"] }"#),
+            "plant.outputs.d",
+            "\"direction\" is a String output",
+        ),
+        (
+            free.replace(r#"v = ["v"] }"#, "v = [\"v\"] }\nevents = [\"x\"]"),
+            "plant.events[0]",
+            "\"x\" is a Real output",
+        ),
+    ];
+    for (scenario, at, says) in cases {
+        w.write("bad.toml", &scenario);
+        let out = w.scenario(&["run", "bad.toml", "--out", "bad.mcap"]);
+        assert_exit(&out, 2);
+        let (_, err) = text(&out);
+        assert!(err.contains(at) && err.contains(says), "{err}");
+    }
+}
+
+#[test]
 fn inputs_that_do_not_match_what_the_controller_commands_are_refused_at_plant_inputs() {
     if crate::skip(crate::Needs::Python) {
         return;

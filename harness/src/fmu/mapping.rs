@@ -1,7 +1,8 @@
 //! A scenario's mapping of ports to FMU variables, checked against the
 //! FMU's model description: every name exists, inputs are Real inputs,
 //! outputs are Real, Integer, Enumeration or Boolean outputs (or locals),
-//! start values fit their variable's type. A name
+//! events are String outputs (or locals), start values fit their
+//! variable's type. A name
 //! that does not exist is reported with the closest names there are.
 
 use super::description::{Causality, ModelDescription, ScalarVariable, Variability, VariableType};
@@ -30,6 +31,9 @@ pub struct Mapping {
     pub inputs: Vec<PortMap>,
     /// Output ports, in the spec's (sorted) order.
     pub outputs: Vec<PortMap>,
+    /// The String variables whose changes are logged, name and value
+    /// reference, in the spec's order.
+    pub events: Vec<(String, u32)>,
     /// Start values by value reference.
     pub values: Vec<(u32, Value)>,
 }
@@ -150,6 +154,23 @@ pub fn map(spec: &FmuPlantSpec, description: &ModelDescription) -> Result<Mappin
             VariableType::Boolean,
         ],
     );
+    let events = spec
+        .events
+        .iter()
+        .enumerate()
+        .filter_map(|(k, name)| {
+            let path = format!("plant.events[{k}]");
+            let found = lookup(
+                description,
+                name,
+                &path,
+                &[Causality::Output, Causality::Local],
+                &[VariableType::String],
+                &mut problems,
+            );
+            found.map(|v| (name.clone(), v.value_reference))
+        })
+        .collect();
     let values = spec
         .start
         .iter()
@@ -159,6 +180,7 @@ pub fn map(spec: &FmuPlantSpec, description: &ModelDescription) -> Result<Mappin
         Ok(Mapping {
             inputs,
             outputs,
+            events,
             values,
         })
     } else {
@@ -293,6 +315,7 @@ mod tests {
     <ScalarVariable name="mass_kg" valueReference="3" causality="parameter" variability="fixed"><Real start="1"/></ScalarVariable>
     <ScalarVariable name="steps" valueReference="4" causality="parameter" variability="fixed"><Integer start="1"/></ScalarVariable>
     <ScalarVariable name="g" valueReference="5" causality="local" variability="constant"><Real start="9.81"/></ScalarVariable>
+    <ScalarVariable name="phase" valueReference="0" causality="output"><String/></ScalarVariable>
   </ModelVariables>
 </fmiModelDescription>"#;
 
@@ -315,6 +338,7 @@ mod tests {
             step_timeout_s: 1.0,
             inputs: table(inputs),
             outputs: table(outputs),
+            events: Vec::new(),
             start: start
                 .iter()
                 .map(|(k, v)| (k.to_string(), v.clone()))
@@ -347,6 +371,21 @@ mod tests {
             [("q", 1), ("qd", 2)]
         );
         assert_eq!(m.values, [(3, Value::Real(2.0)), (4, Value::Integer(4))]);
+    }
+
+    #[test]
+    fn events_are_string_outputs_and_nothing_else() {
+        let mut s = spec(&[], &[("q", &["x"])], &[]);
+        s.events = vec!["phase".into(), "x".into(), "phse".into()];
+        let problems = map(&s, &description()).unwrap_err();
+        assert_eq!(problems.len(), 2, "{problems:?}");
+        assert_eq!(problems[0].path, "plant.events[1]");
+        assert_eq!(problems[0].message, r#""x" is a Real output"#);
+        assert_eq!(problems[0].allowed, "a String output or local");
+        assert_eq!(problems[1].path, "plant.events[2]");
+        assert!(problems[1].message.contains(r#""phase""#), "{problems:?}");
+        s.events.truncate(1);
+        assert_eq!(map(&s, &description()).unwrap().events, [("phase".to_string(), 0)]);
     }
 
     #[test]

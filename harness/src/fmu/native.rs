@@ -70,6 +70,7 @@ struct Api {
     get_real: fmi2GetReal,
     get_integer: fmi2GetInteger,
     get_boolean: fmi2GetInteger,
+    get_string: fmi2GetString,
     set_real: fmi2SetReal,
     set_integer: fmi2SetInteger,
     set_boolean: fmi2SetInteger,
@@ -88,6 +89,10 @@ pub struct Native {
     /// Where `fmi2GetInteger` and `fmi2GetBoolean` write, before their
     /// values join the outputs as f64.
     integers: Vec<fmi2Integer>,
+    /// Where `fmi2GetString` writes its pointers.
+    string_pointers: Vec<fmi2String>,
+    /// The String outputs got last, copied out of the FMU.
+    strings: Vec<String>,
     /// The worst status a call returned: after `fmi2Error` the instance
     /// may only be freed (no `fmi2Terminate`), after `fmi2Fatal` not even
     /// that (FMI 2.0 §2.1.3).
@@ -180,6 +185,8 @@ impl Native {
             integers: Vec::with_capacity(
                 setup.outputs.integer.len().max(setup.outputs.boolean.len()),
             ),
+            string_pointers: vec![std::ptr::null(); setup.outputs.string.len()],
+            strings: vec![String::new(); setup.outputs.string.len()],
             worst: Cell::new(FMI2_OK),
             _callbacks: callbacks,
             _environment: environment,
@@ -242,6 +249,7 @@ impl Native {
             real,
             integer,
             boolean,
+            string: _,
         } = &self.outputs;
         let (reals, rest) = outputs.split_at_mut(real.len());
         let (integers, booleans) = rest.split_at_mut(integer.len());
@@ -275,6 +283,40 @@ impl Native {
             self.check(function, t_s, status)?;
             for (x, i) in out.iter_mut().zip(&self.integers) {
                 *x = f64::from(*i);
+            }
+        }
+        self.get_strings(t_s)
+    }
+
+    /// The String outputs at `t_s` into `self.strings`, each copied only
+    /// when it changed (the FMU's pointers live until its next call).
+    fn get_strings(&mut self, t_s: f64) -> Result<(), String> {
+        let vrs = &self.outputs.string;
+        if vrs.is_empty() {
+            return Ok(());
+        }
+        // SAFETY: the buffer has as many elements as value references.
+        let status = unsafe {
+            (self.api.get_string)(
+                self.component,
+                vrs.as_ptr(),
+                vrs.len(),
+                self.string_pointers.as_mut_ptr(),
+            )
+        };
+        self.check("fmi2GetString", t_s, status)?;
+        for (k, (&pointer, kept)) in self.string_pointers.iter().zip(&mut self.strings).enumerate() {
+            if pointer.is_null() {
+                return Err(format!(
+                    "fmi2GetString at t = {t_s} s gave no string for value reference {}",
+                    vrs[k]
+                ));
+            }
+            // SAFETY: a non-null fmi2String is a NUL-terminated string,
+            // valid until the FMU's next call.
+            let text = unsafe { CStr::from_ptr(pointer) }.to_string_lossy();
+            if *kept != text {
+                *kept = text.into_owned();
             }
         }
         Ok(())
@@ -361,6 +403,10 @@ impl Backend for Native {
         self.get_outputs(t_s + h_s, outputs)?;
         Ok(Stepped::Done)
     }
+
+    fn strings(&self) -> &[String] {
+        &self.strings
+    }
 }
 
 impl Drop for Native {
@@ -402,6 +448,7 @@ impl Api {
             get_real: symbol(library, "fmi2GetReal")?,
             get_integer: symbol(library, "fmi2GetInteger")?,
             get_boolean: symbol(library, "fmi2GetBoolean")?,
+            get_string: symbol(library, "fmi2GetString")?,
             set_real: symbol(library, "fmi2SetReal")?,
             set_integer: symbol(library, "fmi2SetInteger")?,
             set_boolean: symbol(library, "fmi2SetBoolean")?,

@@ -34,6 +34,9 @@ pub struct FmuPlant {
     values: Vec<f64>,
     /// Where each of `values` goes in the ports' order.
     order: Vec<usize>,
+    /// The String outputs logged as events: name, and the value last
+    /// logged (`None` before the first).
+    events: Vec<(String, Option<String>)>,
     t_s: f64,
     // Holds settle's own export of a plant for as long as the run.
     _exported: Option<tempfile::TempDir>,
@@ -51,7 +54,8 @@ impl FmuPlant {
         let (fmu, exported) = fmu_file(spec).map_err(|p| vec![p])?;
         let mapping = fit(spec, &fmu)?;
         let outputs = layout(&mapping.outputs, "FMU output");
-        let (typed, order) = typed_outputs(&mapping.outputs);
+        let (mut typed, order) = typed_outputs(&mapping.outputs);
+        typed.string = mapping.events.iter().map(|(_, vr)| *vr).collect();
         let setup = Setup {
             fmu,
             instance: INSTANCE.to_string(),
@@ -75,6 +79,11 @@ impl FmuPlant {
             backend,
             values,
             order,
+            events: mapping
+                .events
+                .iter()
+                .map(|(name, _)| (name.clone(), None))
+                .collect(),
             t_s: 0.0,
             _exported: exported,
         })
@@ -158,6 +167,20 @@ impl Plant for FmuPlant {
             out[k] = *value;
         }
     }
+
+    /// `name = "value"` for each String output of `[plant] events` whose
+    /// value differs from the one last said (every one, the first time).
+    fn notices(&mut self, out: &mut Vec<String>) {
+        let Ok(backend) = &self.backend else {
+            return;
+        };
+        for ((name, said), now) in self.events.iter_mut().zip(backend.strings()) {
+            if said.as_deref() != Some(now.as_str()) {
+                out.push(format!("{name} = {now:?}"));
+                *said = Some(now.clone());
+            }
+        }
+    }
 }
 
 /// The error of a plant whose FMU did not start for `reason`.
@@ -211,6 +234,7 @@ fn typed_outputs(maps: &[PortMap]) -> (Outputs, Vec<usize>) {
         real: of(&[VariableType::Real]),
         integer: of(&[VariableType::Integer, VariableType::Enumeration]),
         boolean: of(&[VariableType::Boolean]),
+        string: Vec::new(),
     };
     (outputs, order)
 }

@@ -49,6 +49,8 @@ pub struct Worker {
     step_timeout: Duration,
     frame: Vec<u8>,
     reply: Vec<u8>,
+    /// The String outputs of the last `V` or `T` frame.
+    strings: Vec<String>,
     // Dropped after the worker has exited (see `Drop`).
     _pinned: Pinned,
     scratch: tempfile::TempDir,
@@ -102,6 +104,7 @@ impl Worker {
             step_timeout,
             frame: Vec::new(),
             reply: Vec::new(),
+            strings: vec![String::new(); setup.outputs.string.len()],
             scratch,
         };
         worker.expect_ready().map_err(&fail)?;
@@ -188,18 +191,11 @@ impl Worker {
     }
 
     /// The values of the frame received with `tag`, which should be a `V`
-    /// of `out.len()` values, into `out`.
-    fn values_of(&self, tag: u8, doing: &dyn Display, out: &mut [f64]) -> Result<(), String> {
+    /// of `out.len()` values and the strings, into `out` and
+    /// `self.strings`.
+    fn values_of(&mut self, tag: u8, doing: &dyn Display, out: &mut [f64]) -> Result<(), String> {
         match tag {
-            b'V' if self.body().len() == 8 * out.len() => {
-                read_doubles(self.body(), out);
-                Ok(())
-            }
-            b'V' => Err(format!(
-                "the worker sent {} bytes of values, expected {}",
-                self.body().len(),
-                8 * out.len()
-            )),
+            b'V' => read_values(&self.reply[1..], out, &mut self.strings),
             b'E' => Err(self.error_text()),
             tag => Err(format!(
                 "the worker sent frame {:?} while {doing}",
@@ -280,14 +276,18 @@ impl Backend for Worker {
         // Formatted only if the step fails: this is the hot path.
         let doing = format_args!("stepping from t = {t_s} s");
         match self.receive(self.step_timeout, &doing)? {
-            b'T' if self.body().len() == 8 * (1 + outputs.len()) => {
-                let (last, values) = self.body().split_at(8);
-                read_doubles(values, outputs);
+            b'T' if self.body().len() >= 8 => {
+                let (last, values) = self.reply[1..].split_at(8);
+                read_values(values, outputs, &mut self.strings)?;
                 let t_s = f64::from_le_bytes(last.try_into().expect("8 bytes"));
                 Ok(Stepped::Terminated { t_s })
             }
             tag => self.values_of(tag, &doing, outputs).map(|()| Stepped::Done),
         }
+    }
+
+    fn strings(&self) -> &[String] {
+        &self.strings
     }
 }
 
@@ -307,10 +307,35 @@ impl Drop for Worker {
     }
 }
 
-/// The little-endian doubles of `bytes` into `out`.
-fn read_doubles(bytes: &[u8], out: &mut [f64]) {
-    for (x, bytes) in out.iter_mut().zip(bytes.chunks_exact(8)) {
+/// A `V` body (or a `T` body after its time) into `out` and `strings`:
+/// `out.len()` little-endian doubles, then per string a u32 byte length
+/// and the UTF-8 bytes, each copied only when it changed.
+fn read_values(body: &[u8], out: &mut [f64], strings: &mut [String]) -> Result<(), String> {
+    let (doubles_wanted, strings_wanted) = (out.len(), strings.len());
+    let wrong = || {
+        format!(
+            "the worker sent {} bytes of values, not {doubles_wanted} doubles and \
+             {strings_wanted} strings",
+            body.len()
+        )
+    };
+    let (doubles, mut rest) = body.split_at_checked(8 * out.len()).ok_or_else(wrong)?;
+    for (x, bytes) in out.iter_mut().zip(doubles.chunks_exact(8)) {
         *x = f64::from_le_bytes(bytes.try_into().expect("8 bytes"));
+    }
+    for kept in strings.iter_mut() {
+        let (length, tail) = rest.split_at_checked(4).ok_or_else(wrong)?;
+        let length = u32::from_le_bytes(length.try_into().expect("4 bytes")) as usize;
+        let (text, tail) = tail.split_at_checked(length).ok_or_else(wrong)?;
+        let text = String::from_utf8_lossy(text);
+        if *kept != text {
+            *kept = text.into_owned();
+        }
+        rest = tail;
+    }
+    match rest.is_empty() {
+        true => Ok(()),
+        false => Err(wrong()),
     }
 }
 
@@ -335,5 +360,6 @@ fn init_message(setup: &Setup) -> serde_json::Value {
         "outputs": setup.outputs.real,
         "integer_outputs": setup.outputs.integer,
         "boolean_outputs": setup.outputs.boolean,
+        "string_outputs": setup.outputs.string,
     })
 }
