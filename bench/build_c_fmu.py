@@ -1,17 +1,19 @@
 #!/usr/bin/env python3
-"""Build the hand-written C FMU of bench/c_fmu/ into SpringDamperC.fmu.
+"""Build a hand-written C FMU of bench/ into OUT_DIR/<name>.fmu.
 
 Usage:
-    python bench/build_c_fmu.py OUT_DIR
+    python bench/build_c_fmu.py OUT_DIR [--fmu SpringDamperC|BouncingBallME]
 
-Compiles bench/c_fmu/spring_damper.c with
+The FMUs: SpringDamperC (bench/c_fmu/spring_damper.c, co-simulation, the
+default) and BouncingBallME (bench/c_fmu_me/bouncing_ball.c, model
+exchange). Compiles the source with
 `gcc -O2 -shared -fPIC -fvisibility=hidden` against the FMI 2.0 headers that
 fmpy ships (fmpy/c-code/; only the fmi2 functions are exported), then zips
-bench/c_fmu/modelDescription.xml and the library, as
-binaries/linux64/<modelIdentifier>.so, into OUT_DIR/SpringDamperC.fmu
+the modelDescription.xml beside it and the library, as
+binaries/linux64/<modelIdentifier>.so, into OUT_DIR/<name>.fmu
 (OUT_DIR is created if missing). Prints the FMU's absolute path. Works from
 any working directory; needs gcc and fmpy (for its headers and to read the
-modelIdentifier). Linux x86-64 only, the one platform the FMU is built for.
+modelIdentifier). Linux x86-64 only, the one platform the FMUs are built for.
 """
 
 import argparse
@@ -21,10 +23,12 @@ import tempfile
 import zipfile
 from pathlib import Path
 
-SOURCE_DIR = Path(__file__).resolve().parent / "c_fmu"
-SOURCE = SOURCE_DIR / "spring_damper.c"
-MODEL_DESCRIPTION = SOURCE_DIR / "modelDescription.xml"
-FMU_NAME = "SpringDamperC.fmu"
+BENCH = Path(__file__).resolve().parent
+# name -> its C source; its modelDescription.xml is in the same folder.
+SOURCES = {
+    "SpringDamperC": BENCH / "c_fmu" / "spring_damper.c",
+    "BouncingBallME": BENCH / "c_fmu_me" / "bouncing_ball.c",
+}
 PLATFORM = "linux64"
 
 
@@ -38,29 +42,33 @@ def fmi2_headers() -> Path:
     return headers
 
 
-def build(out_dir: Path) -> Path:
-    """Compile and package the FMU into out_dir; return its path."""
+def build(out_dir: Path, name: str) -> Path:
+    """Compile and package the FMU `name` into out_dir; return its path."""
     from fmpy import read_model_description
 
-    model_identifier = read_model_description(str(MODEL_DESCRIPTION)).coSimulation.modelIdentifier
+    source = SOURCES[name]
+    model_description = source.parent / "modelDescription.xml"
+    md = read_model_description(str(model_description))
+    model_identifier = (md.coSimulation or md.modelExchange).modelIdentifier
     out_dir.mkdir(parents=True, exist_ok=True)
-    fmu = out_dir / FMU_NAME
+    fmu = out_dir / f"{name}.fmu"
     with tempfile.TemporaryDirectory() as tmp:
         library = Path(tmp) / f"{model_identifier}.so"
         subprocess.run(["gcc", "-O2", "-shared", "-fPIC", "-fvisibility=hidden", "-Wall",
-                        "-I", str(fmi2_headers()), str(SOURCE), "-o", str(library), "-lm"],
+                        "-I", str(fmi2_headers()), str(source), "-o", str(library), "-lm"],
                        check=True)
         with zipfile.ZipFile(fmu, "w", zipfile.ZIP_DEFLATED) as archive:
-            archive.write(MODEL_DESCRIPTION, "modelDescription.xml")
+            archive.write(model_description, "modelDescription.xml")
             archive.write(library, f"binaries/{PLATFORM}/{library.name}")
     return fmu
 
 
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    parser.add_argument("out_dir", type=Path, help="where to write SpringDamperC.fmu")
+    parser.add_argument("out_dir", type=Path, help="where to write the FMU")
+    parser.add_argument("--fmu", choices=sorted(SOURCES), default="SpringDamperC")
     args = parser.parse_args()
-    print(build(args.out_dir.resolve()))
+    print(build(args.out_dir.resolve(), args.fmu))
     return 0
 
 

@@ -42,6 +42,16 @@ instead, {"fmus": [result, ...]} with a result per FMU:
 (when the bare loop fails, "bare_us_per_step" is null, "backends" empty and
 "error" says why).
 
+The suite also times a model-exchange FMU, BouncingBallME (bench/c_fmu_me/,
+built by bench/build_c_fmu.py), whose states settle integrates: the native
+backend's `fmu bench` (one RK4 step and the event checks a step) against
+`fmpy.simulate_fmu` of the same FMU over the same steps (stop time N·h,
+output interval h, its default solver CVode), µs per step, best of 3, and
+the ratio simulate_fmu/native against its target (>= 50). It is printed
+below the table, and in the JSON as "model_exchange":
+{"fmu", "steps", "simulate_fmu_us_per_step", "native_us_per_step", "ratio",
+"target", "met"} (or {"fmu", "error"}).
+
 Nothing is pinned to a CPU here: settle pins its own thread and its fmpy
 worker to one CPU (see harness/src/fmu/affinity.rs), and a script-wide
 affinity, inherited by the scenario binary, would take away the CPUs it
@@ -137,7 +147,7 @@ def suite(scenario_bin: Path, tmp: Path) -> list:
     """The suite's two FMUs, made in tmp."""
     joint = tmp / "joint.fmu"
     run_checked([str(scenario_bin), "fmu", "export", str(JOINT_SCENARIO), "--out", str(joint)])
-    spring = build_c_fmu(tmp)
+    spring = build_c_fmu(tmp, "SpringDamperC")
     return [
         Case("settle flexible joint", joint, "tau[0]", 0.0, ["q[0]", "qd[0]", "theta[0]", "thetad[0]"]),
         Case("SpringDamperC (C)", spring, "force", 0.0, ["x", "v"]),
@@ -232,6 +242,43 @@ def measure(case: Case, steps: int, scenario_bin) -> dict:
     return result
 
 
+ME_TARGET = 50.0
+
+
+def model_exchange(scenario_bin: Path, tmp: Path, steps: int) -> dict:
+    """The model-exchange FMU's native step against fmpy.simulate_fmu's."""
+    import fmpy
+
+    label = "BouncingBallME (C, model exchange)"
+    try:
+        fmu = build_c_fmu(tmp, "BouncingBallME")
+        fmpy_us = float("inf")
+        for _ in range(REPETITIONS):
+            start = time.perf_counter()
+            fmpy.simulate_fmu(str(fmu), stop_time=steps * STEP_S, output_interval=STEP_S,
+                              output=["h", "v"])
+            fmpy_us = min(fmpy_us, (time.perf_counter() - start) / steps * 1e6)
+        command = [str(scenario_bin), "fmu", "bench", str(fmu), "--backend", "native",
+                   "--output", "h,v", "--steps", str(steps), "--json"]
+        native_us = min(float(json.loads(run_checked(command))["us_per_step"])
+                        for _ in range(REPETITIONS))
+    except Exception as e:
+        return {"fmu": label, "error": f"{type(e).__name__}: {e}"}
+    ratio = fmpy_us / native_us
+    return {"fmu": label, "steps": steps, "simulate_fmu_us_per_step": fmpy_us,
+            "native_us_per_step": native_us, "ratio": ratio,
+            "target": f">= {ME_TARGET:g}", "met": ratio >= ME_TARGET}
+
+
+def model_exchange_line(result: dict) -> str:
+    """The model-exchange result as a line under the table."""
+    if "error" in result:
+        return f"{result['fmu']}: {result['error']}"
+    return (f"{result['fmu']}: simulate_fmu {result['simulate_fmu_us_per_step']:.3f} µs/step, "
+            f"native {result['native_us_per_step']:.3f} µs/step, simulate_fmu/native "
+            f"{result['ratio']:.1f} (>= {ME_TARGET:g}) {'met' if result['met'] else 'MISSED'}")
+
+
 def failures(result: dict) -> list:
     """What failed in one FMU's result, as lines."""
     lines = [f"{result['fmu']}: {result['error']}"] if "error" in result else []
@@ -277,9 +324,17 @@ def main(argv) -> int:
         else:
             cases = [args.case]
         results = [measure(case, args.steps, args.scenario_bin) for case in cases]
-    RESULT_OUT.write((json.dumps({"fmus": results}) if args.json else table(results)) + "\n")
+        exchange = (model_exchange(args.scenario_bin, Path(tmp), args.steps)
+                    if args.case is None else None)
+    if args.json:
+        out = {"fmus": results} | ({"model_exchange": exchange} if exchange else {})
+        RESULT_OUT.write(json.dumps(out) + "\n")
+    else:
+        lines = [table(results)] + ([model_exchange_line(exchange)] if exchange else [])
+        RESULT_OUT.write("\n".join(lines) + "\n")
     RESULT_OUT.flush()
-    return 1 if any(failures(result) for result in results) else 0
+    failed = any(failures(result) for result in results) or bool(exchange and "error" in exchange)
+    return 1 if failed else 0
 
 
 if __name__ == "__main__":

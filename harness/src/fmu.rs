@@ -186,13 +186,37 @@ pub trait Backend: Send {
 pub enum Stepped {
     /// At `t_s + h_s`, as asked.
     Done,
-    /// At `t_s`: the FMU ended the simulation itself there (`fmi2DoStep`
-    /// returned `fmi2Discard`, `fmi2Terminated` is true, `t_s` is its
-    /// `fmi2LastSuccessfulTime`), and may not be stepped again.
+    /// At `t_s`: the FMU ended the simulation itself there, and may not
+    /// be stepped again.
     Terminated {
         /// The last time the FMU reached (s).
         t_s: f64,
+        /// How it said so.
+        how: Termination,
     },
+}
+
+/// How an FMU ends the simulation itself.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Termination {
+    /// Co-simulation: `fmi2DoStep` returned `fmi2Discard` and
+    /// `fmi2Terminated` is true (the time is its `fmi2LastSuccessfulTime`).
+    Discarded,
+    /// Model exchange: an event iteration or a completed integrator step
+    /// set `terminateSimulation`.
+    Asked,
+}
+
+impl Termination {
+    /// What the run's outcome says of it.
+    pub fn reason(self) -> &'static str {
+        match self {
+            Termination::Discarded => {
+                "the FMU ended the simulation (fmi2Discard, then fmi2Terminated)"
+            }
+            Termination::Asked => "the FMU ended the simulation (terminateSimulation)",
+        }
+    }
 }
 
 /// Starts the FMU of `setup` on `backend`, returning it with its outputs

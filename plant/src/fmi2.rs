@@ -46,6 +46,8 @@ pub const FMI2_ERROR: fmi2Status = 3;
 pub const FMI2_FATAL: fmi2Status = 4;
 /// `fmi2Pending`.
 pub const FMI2_PENDING: fmi2Status = 5;
+/// `fmi2ModelExchange`.
+pub const FMI2_MODEL_EXCHANGE: fmi2Type = 0;
 /// `fmi2CoSimulation`.
 pub const FMI2_CO_SIMULATION: fmi2Type = 1;
 /// `fmi2LastSuccessfulTime`, an `fmi2StatusKind`.
@@ -175,6 +177,44 @@ pub type fmi2GetRealStatus =
 /// `fmi2GetBooleanStatusTYPE`.
 pub type fmi2GetBooleanStatus =
     unsafe extern "C" fn(fmi2Component, fmi2StatusKind, *mut fmi2Boolean) -> fmi2Status;
+
+/// `fmi2EventInfo`: what an event iteration (`fmi2NewDiscreteStates`)
+/// says of the model after it.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, Default)]
+pub struct fmi2EventInfo {
+    /// Another round of `fmi2NewDiscreteStates` is needed.
+    pub new_discrete_states_needed: fmi2Boolean,
+    /// The model ends the simulation.
+    pub terminate_simulation: fmi2Boolean,
+    /// The states' nominal values changed.
+    pub nominals_of_continuous_states_changed: fmi2Boolean,
+    /// The continuous states were re-initialized: read them again.
+    pub values_of_continuous_states_changed: fmi2Boolean,
+    /// `next_event_time` is a time event ahead.
+    pub next_event_time_defined: fmi2Boolean,
+    /// The next time event (s), when defined.
+    pub next_event_time: fmi2Real,
+}
+
+/// `fmi2SetTimeTYPE`.
+pub type fmi2SetTime = unsafe extern "C" fn(fmi2Component, fmi2Real) -> fmi2Status;
+/// `fmi2SetContinuousStatesTYPE`.
+pub type fmi2SetContinuousStates =
+    unsafe extern "C" fn(fmi2Component, *const fmi2Real, usize) -> fmi2Status;
+/// `fmi2GetDerivativesTYPE`, `fmi2GetEventIndicatorsTYPE`,
+/// `fmi2GetContinuousStatesTYPE`.
+pub type fmi2GetVector = unsafe extern "C" fn(fmi2Component, *mut fmi2Real, usize) -> fmi2Status;
+/// `fmi2CompletedIntegratorStepTYPE`.
+pub type fmi2CompletedIntegratorStep = unsafe extern "C" fn(
+    fmi2Component,
+    fmi2Boolean,
+    *mut fmi2Boolean,
+    *mut fmi2Boolean,
+) -> fmi2Status;
+/// `fmi2NewDiscreteStatesTYPE`.
+pub type fmi2NewDiscreteStates =
+    unsafe extern "C" fn(fmi2Component, *mut fmi2EventInfo) -> fmi2Status;
 
 /// The 34 functions of an FMI 2.0 co-simulation FMU, every one of which
 /// fmpy's `FMU2Slave` looks up when it loads a binary.

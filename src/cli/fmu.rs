@@ -45,8 +45,9 @@ struct BenchArgs {
     /// Who runs it.
     #[arg(long, value_enum)]
     backend: Backend,
-    /// A Real input, held at VALUE (0 if not given): NAME or NAME=VALUE; repeatable.
-    #[arg(long, required = true)]
+    /// A Real input, held at VALUE (0 if not given): NAME or NAME=VALUE;
+    /// repeatable, none for an FMU without inputs.
+    #[arg(long)]
     input: Vec<String>,
     /// The Real outputs got after every step, comma-separated.
     #[arg(long, value_delimiter = ',', required = true)]

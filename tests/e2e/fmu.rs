@@ -290,6 +290,12 @@ fn fmpy_simulates(
     serde_json::from_str(&out).unwrap_or_else(|e| panic!("{e}: {out}"))
 }
 
+/// A JSON array of numbers.
+fn numbers(array: &serde_json::Value) -> Vec<f64> {
+    let array = array.as_array().unwrap_or_else(|| panic!("not an array: {array}"));
+    array.iter().map(|v| v.as_f64().unwrap()).collect()
+}
+
 /// The functions a co-simulation FMU exports, as the FMI 2.0 header that
 /// fmpy ships declares them (`FMI2_Export fmi2…TYPE fmi2…;`): the common
 /// ones and those for co-simulation, not those for model exchange.
@@ -525,9 +531,15 @@ fn the_fmpy_worker_keeps_to_its_protocol_when_misused_and_when_the_fmu_fails() {
 /// `SpringDamperC.fmu`, a third-party-style FMU in C (`bench/c_fmu/`),
 /// compiled with gcc against fmpy's FMI headers.
 fn spring_damper_c(w: &Workdir) -> PathBuf {
+    c_fmu(w, "SpringDamperC")
+}
+
+/// The C FMU `name` of `bench/build_c_fmu.py`, built into `w`.
+fn c_fmu(w: &Workdir, name: &str) -> PathBuf {
     let output = Command::new(python())
         .arg(root().join("bench/build_c_fmu.py"))
         .arg(w.path().join("c"))
+        .args(["--fmu", name])
         .output()
         .unwrap();
     let (out, err) = text(&output);
@@ -708,12 +720,7 @@ fn an_fmu_without_inputs_runs_open_loop_and_swings_as_the_physics_says() {
     assert_bit_for_bit(&w.path().join("native.mcap"), &w.path().join("fmpy.mcap"));
     // fmpy's simulate_fmu of the same FMU, released from the same point.
     let result = fmpy_simulates(&fmu, 3000, 1e-3, &["--start", "x0_m=0.1"], "x");
-    let theirs: Vec<f64> = result["x"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .map(|v| v.as_f64().unwrap())
-        .collect();
+    let theirs = numbers(&result["x"]);
     let ours: Vec<f64> = states(&w.path().join("native.mcap"))
         .iter()
         .map(|s| s["x"][0])
@@ -776,6 +783,137 @@ fn integer_and_boolean_outputs_are_ports_like_real_ones_on_both_backends() {
         assert_eq!(changes, 9.0);
     }
     assert_bit_for_bit(&w.path().join("native.mcap"), &w.path().join("fmpy.mcap"));
+}
+
+/// The analytic bouncing ball dropped from `h0` at rest (g, restitution
+/// e): the bounce times in `[0, until]`, and the height at `t`.
+struct Bounces {
+    g: f64,
+    times: Vec<f64>,
+    speeds: Vec<f64>,
+    h0: f64,
+}
+
+impl Bounces {
+    fn new(h0: f64, g: f64, e: f64, until: f64) -> Self {
+        let first = (2.0 * h0 / g).sqrt();
+        let (mut times, mut speeds) = (vec![first], vec![e * g * first]);
+        loop {
+            let next = times.last().unwrap() + 2.0 * speeds.last().unwrap() / g;
+            if next > until {
+                break Bounces { g, times, speeds, h0 };
+            }
+            times.push(next);
+            speeds.push(e * speeds.last().unwrap());
+        }
+    }
+
+    fn height(&self, t: f64) -> f64 {
+        match self.times.iter().rposition(|&tb| tb <= t) {
+            None => self.h0 - 0.5 * self.g * t * t,
+            Some(k) => {
+                let s = t - self.times[k];
+                self.speeds[k] * s - 0.5 * self.g * s * s
+            }
+        }
+    }
+}
+
+#[test]
+fn a_model_exchange_fmu_is_integrated_with_its_bounces_where_the_physics_puts_them() {
+    if crate::skip(crate::Needs::Python) {
+        return;
+    }
+    // Dropped from 1 m (g = 9.81 m/s², e = 0.8), the ball bounces at
+    // t₁ = √(2/g) = 0.4515 s and then every 2 e^k v₁/g: 6 times in 3 s.
+    // Between bounces RK4 is exact for its parabolas, and each crossing is
+    // located within 10⁻¹² s: every recorded height equals the analytic one
+    // within 10⁻⁹ m, every bounce is counted at the tick that ends its step.
+    let w = Workdir::new();
+    let fmu = c_fmu(&w, "BouncingBallME");
+    let scenario = |backend: &str| {
+        format!(
+            r#"
+name = "ball"
+duration_s = 3.0
+
+[plant]
+kind = "fmu"
+file = "{}"
+backend = "{backend}"
+outputs = {{ h = ["h"], v = ["v"], bounces = ["bounces"] }}
+
+[controller]
+kind = "none"
+
+[score]
+signal = "/tick.plant.h[0]"
+"#,
+            fmu.display()
+        )
+    };
+    w.write("native.toml", &scenario("native"));
+    let out = run(&w, "native.toml", "native.mcap", 0);
+    let report: serde_json::Value = serde_json::from_str(out.trim()).unwrap();
+    assert_eq!(report["outcome"], "completed", "{report:#}");
+    let analytic = Bounces::new(1.0, 9.81, 0.8, 3.0);
+    assert_eq!(analytic.times.len(), 6);
+    let ticks = states(&w.path().join("native.mcap"));
+    assert_eq!(ticks.len(), 3001);
+    let mut worst = 0.0f64;
+    for (j, tick) in ticks.iter().enumerate() {
+        let t = j as f64 * 1e-3;
+        worst = worst.max((tick["h"][0] - analytic.height(t)).abs());
+        let bounced = analytic.times.iter().filter(|&&tb| tb <= t).count() as f64;
+        assert_eq!(tick["bounces"][0], bounced, "t = {t} s: {tick:?}");
+    }
+    assert!(worst < 1e-9, "largest height error {worst:e} m");
+    // fmpy's simulate_fmu (CVode to a relative tolerance of 10⁻¹⁰, its own
+    // event location) finds the same bounces, each within 10⁻⁸ s.
+    let options = ["--relative-tolerance", "1e-10"];
+    let theirs = fmpy_simulates(&fmu, 3000, 1e-3, &options, "bounces");
+    let (times, counts) = (numbers(&theirs["time"]), numbers(&theirs["bounces"]));
+    let fmpy_bounces: Vec<f64> = (1..counts.len())
+        .filter(|&k| counts[k] > counts[k - 1])
+        .map(|k| times[k])
+        .collect();
+    assert_eq!(fmpy_bounces.len(), analytic.times.len(), "{fmpy_bounces:?}");
+    for (exact, fmpy) in analytic.times.iter().zip(&fmpy_bounces) {
+        assert!((exact - fmpy).abs() < 1e-8, "{exact} s, fmpy {fmpy} s");
+    }
+    // A time event at 1.2 s where the model asks to terminate: the run
+    // ends there, completed, after its 2 bounces.
+    w.write(
+        "stop.toml",
+        &scenario("native").replace(
+            "outputs = {",
+            "start = { stop_time_s = 1.2 }\noutputs = {",
+        ),
+    );
+    let out = run(&w, "stop.toml", "stop.mcap", 0);
+    let report: serde_json::Value = serde_json::from_str(out.trim()).unwrap();
+    assert_eq!(report["outcome"], "completed", "{report:#}");
+    let ended = &report["ended_by_plant"];
+    assert_eq!(ended["t_s"], 1.2, "{report:#}");
+    assert!(
+        ended["reason"]
+            .as_str()
+            .unwrap()
+            .contains("terminateSimulation"),
+        "{report:#}"
+    );
+    let stopped = states(&w.path().join("stop.mcap"));
+    assert_eq!(stopped.len(), 1201);
+    assert_eq!(stopped.last().unwrap()["bounces"][0], 2.0);
+    // The fmpy backend steps co-simulation only: refused at the field.
+    w.write("fmpy.toml", &scenario("fmpy"));
+    let refused = w.scenario(&["run", "fmpy.toml", "--out", "fmpy.mcap"]);
+    assert_exit(&refused, 2);
+    let (_, err) = text(&refused);
+    assert!(
+        err.contains("plant.backend") && err.contains("model-exchange"),
+        "{err}"
+    );
 }
 
 #[test]

@@ -1,9 +1,9 @@
 #!/usr/bin/env python3
-"""Independent check of an FMI 2.0 co-simulation FMU with fmpy.
+"""Independent check of an FMI 2.0 FMU with fmpy.
 
 Usage:
     python check_fmu.py FMU --steps N --step S [--input NAME=VALUE ...] [--start NAME=VALUE ...]
-                        --outputs NAME[,NAME...]
+                        [--relative-tolerance R] --outputs NAME[,NAME...]
 
 1. Validates FMU with `fmpy.validation.validate_fmu` (the model description:
    XML schema, variable names, ModelStructure, start values,
@@ -15,14 +15,17 @@ Usage:
    at its constant VALUE (`input=` a structured array with "time" and the
    input names; inputs not named keep their start values), each `--start`
    parameter set to its VALUE (`start_values=`; `true`/`false` for a
-   Boolean), recording the named outputs. An FMU that ends the simulation
+   Boolean), recording the named outputs. A model-exchange FMU (one without
+   a co-simulation interface) is simulated with fmpy's default solver,
+   CVode (to relative tolerance R if given, else fmpy's default), whose
+   results also hold the instants of its events. An FMU that ends the simulation
    itself (fmi2Discard, then fmi2Terminated) ends the lists at its last
    successful time, as simulate_fmu records it.
 
 Prints one JSON object to stdout:
     {"time": [t0, ..., tN], "NAME": [...], ...}
 with N + 1 samples per list (the start time included; fewer if the FMU
-ended the simulation). A value that is not
+ended the simulation, more for the events of a model-exchange FMU). A value that is not
 finite is null.
 
 Names are the FMU's variable names, e.g. `tau[0]` or `q[0]`. Exit status: 0
@@ -56,6 +59,8 @@ def parse_args(argv):
                         help="hold input NAME at VALUE (repeatable)")
     parser.add_argument("--start", action="append", default=[], metavar="NAME=VALUE",
                         help="set parameter NAME to VALUE, a number or true/false (repeatable)")
+    parser.add_argument("--relative-tolerance", type=float, default=None, metavar="R",
+                        help="the solver's relative tolerance (model exchange)")
     parser.add_argument("--outputs", required=True, metavar="NAME[,NAME...]",
                         help="comma-separated variables to record")
     args = parser.parse_args(argv)
@@ -103,17 +108,21 @@ def constant_input(inputs, stop_time: float):
 
 
 def simulate(args):
-    """The result rows of fmpy.simulate_fmu. The FMU is extracted here and
-    removed afterwards (simulate_fmu leaves its folder behind on a failure)."""
+    """The result rows of fmpy.simulate_fmu, through the FMU's co-simulation
+    interface, or its model exchange one (CVode) if it has no other. The
+    FMU is extracted here and removed afterwards (simulate_fmu leaves its
+    folder behind on a failure)."""
     import fmpy
 
     stop_time = args.steps * args.step
+    md = fmpy.read_model_description(args.fmu)
+    fmi_type = "CoSimulation" if md.coSimulation is not None else "ModelExchange"
     unzip_dir = fmpy.extract(args.fmu)
     try:
         return fmpy.simulate_fmu(
-            unzip_dir, fmi_type="CoSimulation", stop_time=stop_time,
+            unzip_dir, fmi_type=fmi_type, stop_time=stop_time,
             output_interval=args.step, input=constant_input(args.inputs, stop_time),
-            start_values=args.starts,
+            start_values=args.starts, relative_tolerance=args.relative_tolerance,
             output=args.outputs)
     finally:
         shutil.rmtree(unzip_dir, ignore_errors=True)

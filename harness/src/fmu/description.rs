@@ -1,5 +1,5 @@
-//! `modelDescription.xml` of an FMI 2.0 co-simulation FMU: what the
-//! harness needs of it, read with limits.
+//! `modelDescription.xml` of an FMI 2.0 FMU, co-simulation or model
+//! exchange: what the harness needs of it, read with limits.
 //!
 //! An FMU is untrusted input, so the text is bounded in size
 //! ([`MAX_XML_BYTES`]) and nodes ([`MAX_XML_NODES`]) and DTDs are refused.
@@ -36,12 +36,31 @@ pub struct ModelDescription {
     pub guid: String,
     /// `generationTool`, if given.
     pub generation_tool: Option<String>,
-    /// `CoSimulation/@modelIdentifier`: the binary's file stem.
+    /// The `modelIdentifier` of the interface settle runs: the binary's
+    /// file stem.
     pub model_identifier: String,
+    /// Which interface settle runs the FMU through.
+    pub interface: Interface,
     /// `DefaultExperiment/@stepSize`, if given (s).
     pub default_step_s: Option<f64>,
     /// `ModelVariables`, in file order.
     pub variables: Vec<ScalarVariable>,
+}
+
+/// The FMI 2.0 interface an FMU is run through: co-simulation where it has
+/// one, else model exchange.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Interface {
+    /// `<CoSimulation>`: the FMU integrates itself in `fmi2DoStep`.
+    CoSimulation,
+    /// `<ModelExchange>` only: settle integrates its continuous states.
+    ModelExchange {
+        /// How many continuous states (the `Derivatives` of
+        /// `ModelStructure`).
+        states: usize,
+        /// `numberOfEventIndicators`.
+        event_indicators: usize,
+    },
 }
 
 /// One `ScalarVariable`.
@@ -171,10 +190,17 @@ impl ModelDescription {
                 "fmiVersion is \"{fmi_version}\"; settle runs FMI 2.0 FMUs only"
             ));
         }
-        let Some(cs) = child(root, "CoSimulation") else {
-            return invalid(
-                "no <CoSimulation> element: settle runs co-simulation FMUs only".to_string(),
-            );
+        let (interface, element) = match (
+            child(root, "CoSimulation"),
+            child(root, "ModelExchange"),
+        ) {
+            (Some(cs), _) => (Interface::CoSimulation, cs),
+            (None, Some(me)) => (model_exchange(root)?, me),
+            (None, None) => {
+                return invalid(
+                    "neither <CoSimulation> nor <ModelExchange>: no interface to run".to_string(),
+                );
+            }
         };
         let default_step_s =
             match child(root, "DefaultExperiment").and_then(|e| e.attribute("stepSize")) {
@@ -194,7 +220,8 @@ impl ModelDescription {
             model_name: required(root, "modelName")?.to_string(),
             guid: required(root, "guid")?.to_string(),
             generation_tool: root.attribute("generationTool").map(str::to_string),
-            model_identifier: required(cs, "modelIdentifier")?.to_string(),
+            model_identifier: required(element, "modelIdentifier")?.to_string(),
+            interface,
             default_step_s,
             variables,
         })
@@ -212,6 +239,26 @@ impl ModelDescription {
             .as_deref()
             .is_some_and(|tool| tool.to_ascii_lowercase().starts_with("pythonfmu"))
     }
+}
+
+/// The model-exchange interface of `root`: its states (the `Derivatives`
+/// unknowns of `ModelStructure`) and event indicators.
+fn model_exchange(root: roxmltree::Node<'_, '_>) -> Result<Interface, DescriptionError> {
+    let states = child(root, "ModelStructure")
+        .and_then(|s| child(s, "Derivatives"))
+        .map_or(0, |d| d.children().filter(|n| n.has_tag_name("Unknown")).count());
+    let event_indicators = match root.attribute("numberOfEventIndicators") {
+        Some(n) => n.parse::<usize>().map_err(|_| {
+            DescriptionError::Invalid(format!(
+                "numberOfEventIndicators is \"{n}\", not a count"
+            ))
+        })?,
+        None => 0,
+    };
+    Ok(Interface::ModelExchange {
+        states,
+        event_indicators,
+    })
 }
 
 /// One `ScalarVariable` element.
@@ -332,6 +379,36 @@ mod tests {
     }
 
     #[test]
+    fn a_model_exchange_fmu_is_read_with_its_states_and_event_indicators() {
+        let me = SPRING
+            .replace("<CoSimulation", "<ModelExchange")
+            .replace(
+                "<ModelStructure/>",
+                "<ModelStructure><Derivatives><Unknown index=\"1\"/><Unknown index=\"2\"/>\
+                 </Derivatives></ModelStructure>",
+            )
+            .replace("guid=\"{abc}\"", "guid=\"{abc}\" numberOfEventIndicators=\"1\"");
+        let md = ModelDescription::parse(&me).unwrap();
+        assert_eq!(
+            md.interface,
+            Interface::ModelExchange {
+                states: 2,
+                event_indicators: 1
+            }
+        );
+        assert_eq!(md.model_identifier, "Spring");
+        let both = SPRING.replace(
+            "<CoSimulation",
+            "<ModelExchange modelIdentifier=\"SpringME\"/>\n  <CoSimulation",
+        );
+        let md = ModelDescription::parse(&both).unwrap();
+        assert_eq!(
+            (md.interface, md.model_identifier.as_str()),
+            (Interface::CoSimulation, "Spring")
+        );
+    }
+
+    #[test]
     fn refuses_what_is_not_fmi2_co_simulation() {
         let fmi3 = SPRING.replace("fmiVersion=\"2.0\"", "fmiVersion=\"3.0\"");
         assert!(
@@ -340,12 +417,12 @@ mod tests {
                 .to_string()
                 .contains("FMI 2.0")
         );
-        let me = SPRING.replace("<CoSimulation", "<ModelExchange");
+        let none = SPRING.replace("<CoSimulation", "<Other");
         assert!(
-            ModelDescription::parse(&me)
+            ModelDescription::parse(&none)
                 .unwrap_err()
                 .to_string()
-                .contains("co-simulation")
+                .contains("no interface")
         );
         let bad_vr = SPRING.replace("valueReference=\"2\"", "valueReference=\"-2\"");
         let err = ModelDescription::parse(&bad_vr).unwrap_err().to_string();

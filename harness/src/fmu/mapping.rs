@@ -5,7 +5,9 @@
 //! variable's type. A name
 //! that does not exist is reported with the closest names there are.
 
-use super::description::{Causality, ModelDescription, ScalarVariable, Variability, VariableType};
+use super::description::{
+    Causality, Interface, ModelDescription, ScalarVariable, Variability, VariableType,
+};
 use std::path::Path;
 
 use super::{Value, archive};
@@ -56,7 +58,7 @@ pub fn fit(spec: &FmuPlantSpec, fmu: &Path) -> Result<Mapping, Vec<Problem>> {
         vec![problem(
             field,
             e.to_string(),
-            "an FMI 2.0 co-simulation FMU",
+            "an FMI 2.0 FMU (co-simulation, or model exchange on the native backend)",
         )]
     })?;
     let mut problems = Vec::new();
@@ -72,6 +74,16 @@ pub fn fit(spec: &FmuPlantSpec, fmu: &Path) -> Result<Mapping, Vec<Problem>> {
             "plant.python",
             "an interpreter for the native backend",
             "`python` with backend = \"fmpy\" only",
+        ));
+    }
+    if spec.backend == FmuBackend::Fmpy
+        && matches!(description.interface, Interface::ModelExchange { .. })
+    {
+        problems.push(problem(
+            "plant.backend",
+            "the FMU has only a model-exchange interface, which settle integrates on the \
+             native backend",
+            "backend = \"native\" for this FMU",
         ));
     }
     if spec.backend == FmuBackend::Native && description.needs_python_host() {

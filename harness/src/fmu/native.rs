@@ -1,5 +1,6 @@
-//! The native backend: an FMI 2.0 co-simulation binary loaded into this
-//! process and called directly.
+//! The native backend: an FMI 2.0 binary loaded into this process and
+//! called directly: a co-simulation FMU stepped by `fmi2DoStep`, a
+//! model-exchange one integrated by settle ([`exchange`]).
 //!
 //! The binary is untrusted in what it returns, not in what it does: it runs
 //! in the harness's process, so a crash of the FMU's code is a crash of the
@@ -16,9 +17,14 @@ use std::sync::Mutex;
 
 use libloading::Library;
 
+mod exchange;
+
+
 use super::archive::{Unpacked, unpack};
+use super::description::Interface;
 use super::fmi2::*;
-use super::{Backend, FmuError, Outputs, Setup, Stepped, Value};
+use super::{Backend, FmuError, Outputs, Setup, Stepped, Termination, Value};
+use exchange::Exchange;
 
 /// What the FMU logged since it was last asked.
 #[derive(Debug, Default)]
@@ -75,14 +81,60 @@ struct Api {
     set_integer: fmi2SetInteger,
     set_boolean: fmi2SetInteger,
     set_string: fmi2SetString,
+}
+
+/// The co-simulation functions, copied out of the library.
+#[derive(Clone, Copy)]
+struct CoSimulation {
     do_step: fmi2DoStep,
     get_real_status: fmi2GetRealStatus,
     get_boolean_status: fmi2GetBooleanStatus,
 }
 
+/// How an instance advances in time.
+enum Stepper {
+    /// By its own `fmi2DoStep`.
+    CoSimulation(CoSimulation),
+    /// By settle's integrator.
+    ModelExchange(Box<Exchange>),
+}
+
+/// Checks the statuses of an instance's calls: remembers the worst, and
+/// ends an error with what the FMU logged.
+pub struct Checker<'a> {
+    log: &'a LogSink,
+    worst: &'a Cell<fmi2Status>,
+}
+
+impl Checker<'_> {
+    /// Fails unless `status` is `fmi2OK` or `fmi2Warning`.
+    fn check(&self, function: &str, t_s: f64, status: fmi2Status) -> Result<(), String> {
+        if status == FMI2_OK || status == FMI2_WARNING {
+            return Ok(());
+        }
+        self.worst.set(self.worst.get().max(status));
+        Err(format!(
+            "{function} at t = {t_s} s returned {}{}",
+            status_name(status),
+            self.logged()
+        ))
+    }
+
+    /// What the FMU logged since last asked, as the end of an error.
+    fn logged(&self) -> String {
+        let logged = self.log.drain();
+        if logged.is_empty() {
+            String::new()
+        } else {
+            format!("; the FMU logged: {logged}")
+        }
+    }
+}
+
 /// A running instance of an FMU loaded natively.
 pub struct Native {
     api: Api,
+    stepper: Stepper,
     component: fmi2Component,
     inputs: Vec<fmi2ValueReference>,
     outputs: Outputs,
@@ -155,12 +207,16 @@ impl Native {
         let instance = c_string(&setup.instance)?;
         let guid = c_string(&unpacked.description.guid)?;
         let resources = c_string(&unpacked.resources_uri())?;
+        let kind = match unpacked.description.interface {
+            Interface::CoSimulation => FMI2_CO_SIMULATION,
+            Interface::ModelExchange { .. } => FMI2_MODEL_EXCHANGE,
+        };
         // SAFETY: the strings and callbacks outlive the call; the callbacks
         // box outlives the instance (it is freed in `Drop` first).
         let component = unsafe {
             (api.instantiate)(
                 instance.as_ptr(),
-                FMI2_CO_SIMULATION,
+                kind,
                 guid.as_ptr(),
                 resources.as_ptr(),
                 &raw const *callbacks,
@@ -177,8 +233,25 @@ impl Native {
                 ),
             });
         }
+        let stepper = match unpacked.description.interface {
+            Interface::CoSimulation => CoSimulation::load(&library).map(Stepper::CoSimulation),
+            Interface::ModelExchange {
+                states,
+                event_indicators,
+            } => Exchange::load(&library, component, states, event_indicators)
+                .map(|e| Stepper::ModelExchange(Box::new(e))),
+        };
+        let stepper = match stepper {
+            Ok(stepper) => stepper,
+            Err(reason) => {
+                // SAFETY: the instance was just made and is freed once.
+                unsafe { (api.free_instance)(component) };
+                return Err(load_error(reason));
+            }
+        };
         let mut native = Native {
             api,
+            stepper,
             component,
             inputs: setup.inputs.clone(),
             outputs: setup.outputs.clone(),
@@ -223,6 +296,17 @@ impl Native {
         self.check("fmi2ExitInitializationMode", t0, unsafe {
             (api.exit_initialization_mode)(c)
         })?;
+        if let Stepper::ModelExchange(exchange) = &mut self.stepper {
+            let checker = Checker {
+                log: &self.log,
+                worst: &self.worst,
+            };
+            if exchange.initialize(&checker, t0)? {
+                return Err(format!(
+                    "the model asked to terminate in its initial event iteration at t = {t0} s"
+                ));
+            }
+        }
         self.get_outputs(t0, outputs)
     }
 
@@ -322,39 +406,39 @@ impl Native {
         Ok(())
     }
 
+    /// The checker of this instance's calls.
+    fn checker(&self) -> Checker<'_> {
+        Checker {
+            log: &self.log,
+            worst: &self.worst,
+        }
+    }
+
     /// Fails unless `status` is `fmi2OK` or `fmi2Warning`.
     fn check(&self, function: &str, t_s: f64, status: fmi2Status) -> Result<(), String> {
-        if status == FMI2_OK || status == FMI2_WARNING {
-            return Ok(());
-        }
-        self.worst.set(self.worst.get().max(status));
-        Err(format!(
-            "{function} at t = {t_s} s returned {}{}",
-            status_name(status),
-            self.logged()
-        ))
+        self.checker().check(function, t_s, status)
     }
 
     /// What the FMU logged since last asked, as the end of an error.
     fn logged(&self) -> String {
-        let logged = self.log.drain();
-        if logged.is_empty() {
-            String::new()
-        } else {
-            format!("; the FMU logged: {logged}")
-        }
+        self.checker().logged()
     }
 
     /// After `fmi2DoStep` from `t_s` returned `fmi2Discard`: if the FMU
     /// says it terminated (`fmi2Terminated`), its last successful time and
     /// its outputs there; else the failure, saying that it did not.
-    fn ended(&mut self, t_s: f64, outputs: &mut [f64]) -> Result<Stepped, String> {
+    fn ended(
+        &mut self,
+        cs: CoSimulation,
+        t_s: f64,
+        outputs: &mut [f64],
+    ) -> Result<Stepped, String> {
         self.worst.set(self.worst.get().max(FMI2_DISCARD));
         let discarded = format!("fmi2DoStep at t = {t_s} s returned fmi2Discard");
         let mut terminated = FMI2_FALSE;
         // SAFETY: the instance is live; the value is written through a valid pointer.
         let status = unsafe {
-            (self.api.get_boolean_status)(self.component, FMI2_TERMINATED, &mut terminated)
+            (cs.get_boolean_status)(self.component, FMI2_TERMINATED, &mut terminated)
         };
         if status != FMI2_OK && status != FMI2_WARNING {
             return Err(format!(
@@ -373,11 +457,14 @@ impl Native {
         let mut last_s = t_s;
         // SAFETY: as above.
         let status = unsafe {
-            (self.api.get_real_status)(self.component, FMI2_LAST_SUCCESSFUL_TIME, &mut last_s)
+            (cs.get_real_status)(self.component, FMI2_LAST_SUCCESSFUL_TIME, &mut last_s)
         };
         self.check("fmi2GetRealStatus", t_s, status)?;
         self.get_outputs(last_s, outputs)?;
-        Ok(Stepped::Terminated { t_s: last_s })
+        Ok(Stepped::Terminated {
+            t_s: last_s,
+            how: Termination::Discarded,
+        })
     }
 }
 
@@ -395,11 +482,29 @@ impl Backend for Native {
         let status =
             unsafe { (api.set_real)(c, self.inputs.as_ptr(), self.inputs.len(), inputs.as_ptr()) };
         self.check("fmi2SetReal", t_s, status)?;
-        let status = unsafe { (api.do_step)(c, t_s, h_s, FMI2_TRUE) };
-        if status == FMI2_DISCARD {
-            return self.ended(t_s, outputs);
+        match &mut self.stepper {
+            Stepper::CoSimulation(cs) => {
+                let cs = *cs;
+                let status = unsafe { (cs.do_step)(c, t_s, h_s, FMI2_TRUE) };
+                if status == FMI2_DISCARD {
+                    return self.ended(cs, t_s, outputs);
+                }
+                self.check("fmi2DoStep", t_s, status)?;
+            }
+            Stepper::ModelExchange(exchange) => {
+                let checker = Checker {
+                    log: &self.log,
+                    worst: &self.worst,
+                };
+                if let Some(end_s) = exchange.step(&checker, t_s, h_s)? {
+                    self.get_outputs(end_s, outputs)?;
+                    return Ok(Stepped::Terminated {
+                        t_s: end_s,
+                        how: Termination::Asked,
+                    });
+                }
+            }
         }
-        self.check("fmi2DoStep", t_s, status)?;
         self.get_outputs(t_s + h_s, outputs)?;
         Ok(Stepped::Done)
     }
@@ -429,15 +534,26 @@ impl Drop for Native {
     }
 }
 
+/// Copies function `name` out of the library.
+fn symbol<T: Copy>(library: &Library, name: &str) -> Result<T, String> {
+    // SAFETY: `T` is the function's type in the FMI 2.0 headers.
+    unsafe { library.get::<T>(name.as_bytes()) }
+        .map(|s| *s)
+        .map_err(|e| format!("the binary has no function {name}: {e}"))
+}
+
+impl CoSimulation {
+    fn load(library: &Library) -> Result<Self, String> {
+        Ok(CoSimulation {
+            do_step: symbol(library, "fmi2DoStep")?,
+            get_real_status: symbol(library, "fmi2GetRealStatus")?,
+            get_boolean_status: symbol(library, "fmi2GetBooleanStatus")?,
+        })
+    }
+}
+
 impl Api {
     fn load(library: &Library) -> Result<Self, String> {
-        /// Copies function `name` out of the library.
-        fn symbol<T: Copy>(library: &Library, name: &str) -> Result<T, String> {
-            // SAFETY: `T` is the function's type in the FMI 2.0 headers.
-            unsafe { library.get::<T>(name.as_bytes()) }
-                .map(|s| *s)
-                .map_err(|e| format!("the binary has no function {name}: {e}"))
-        }
         Ok(Api {
             instantiate: symbol(library, "fmi2Instantiate")?,
             free_instance: symbol(library, "fmi2FreeInstance")?,
@@ -453,9 +569,6 @@ impl Api {
             set_integer: symbol(library, "fmi2SetInteger")?,
             set_boolean: symbol(library, "fmi2SetBoolean")?,
             set_string: symbol(library, "fmi2SetString")?,
-            do_step: symbol(library, "fmi2DoStep")?,
-            get_real_status: symbol(library, "fmi2GetRealStatus")?,
-            get_boolean_status: symbol(library, "fmi2GetBooleanStatus")?,
         })
     }
 }

@@ -151,12 +151,11 @@ impl Plant for FmuPlant {
                 self.t_s += dt_s;
                 Ok(())
             }
-            Stepped::Terminated { t_s } => {
+            Stepped::Terminated { t_s, how } => {
                 self.t_s = t_s;
                 Err(PlantError::Ended {
                     t_s,
-                    reason: "the FMU ended the simulation (fmi2Discard, then fmi2Terminated)"
-                        .into(),
+                    reason: how.reason().into(),
                 })
             }
         }

@@ -20,7 +20,7 @@ use std::time::Duration;
 use rustix::event::{PollFd, PollFlags, Timespec, poll};
 
 use super::affinity::Pinned;
-use super::{Backend, FmuError, Setup, Stepped, Value};
+use super::{Backend, FmuError, Setup, Stepped, Termination, Value};
 
 /// The worker script, built in: it is written into each worker's scratch
 /// folder, so the binary runs it without a checkout.
@@ -280,7 +280,10 @@ impl Backend for Worker {
                 let (last, values) = self.reply[1..].split_at(8);
                 read_values(values, outputs, &mut self.strings)?;
                 let t_s = f64::from_le_bytes(last.try_into().expect("8 bytes"));
-                Ok(Stepped::Terminated { t_s })
+                Ok(Stepped::Terminated {
+                    t_s,
+                    how: Termination::Discarded,
+                })
             }
             tag => self.values_of(tag, &doing, outputs).map(|()| Stepped::Done),
         }
