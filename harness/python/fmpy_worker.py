@@ -1,5 +1,7 @@
 #!/usr/bin/env python3
-"""settle's fmpy worker: runs one FMI 2.0 co-simulation FMU for the harness.
+"""settle's fmpy worker: runs one FMI 2.0 FMU for the harness, co-simulation
+or model exchange (integrated by `Exchange`, the native backend's integrator
+operation for operation).
 
 The Rust harness starts it as `python -u harness/python/fmpy_worker.py` with
 stdin and stdout as pipes (stderr goes to a log file) and drives it in
@@ -14,7 +16,7 @@ Worker → harness, sent once right after start: `R` + UTF-8 JSON `{"python": "3
 
 Harness → worker:
 - `I` (init) + UTF-8 JSON: `{"fmu": "/abs/path/x.fmu", "instance": "settle", "start_time_s": 0.0, "real": [[vr, value], ...], "integer": [[vr, value], ...], "boolean": [[vr, true], ...], "string": [[vr, "s"], ...], "inputs": [vr, ...], "outputs": [vr, ...], "integer_outputs": [vr, ...], "boolean_outputs": [vr, ...], "string_outputs": [vr, ...]}` — parameters/start values by type, then the value references of the Real inputs and of the Real, Integer (Enumeration included), Boolean and String outputs that each step exchanges, in order (the three last lists may be absent: none). The worker: reads the model description (fmpy.read_model_description), extracts the FMU to a temporary folder (fmpy.extract), constructs fmpy.fmi2.FMU2Slave, instantiate(), setupExperiment(startTime=start_time_s), enterInitializationMode(), sets the start values/parameters with setReal/setInteger/setBoolean/setString, exitInitializationMode(), then gets the outputs. Reply: `V` + n_out f64 (the outputs at the start time) and the strings, or `E` + message.
-- `S` (step) + f64 t, f64 h, then n_in f64 input values. The worker sets the inputs, calls doStep(t, h), gets the outputs. Reply `V` + n_out f64 (the Real outputs, then the Integer ones, then the Boolean ones as 1.0 or 0.0, each list in its order), then per String output a u32 byte length and its UTF-8 bytes, or `E` + a message that names the failing call (e.g. `fmi2DoStep at t = 0.25 s returned fmi2Error`) plus any FMU log messages captured since the last step. When doStep returns fmi2Discard and fmi2GetBooleanStatus(fmi2Terminated) says the FMU ended the simulation, the reply is `T` + f64 t_last (fmi2GetRealStatus(fmi2LastSuccessfulTime)) + n_out f64 and the strings (the outputs at t_last); a discard without termination is an `E` that says so.
+- `S` (step) + f64 t, f64 h, then n_in f64 input values. The worker sets the inputs, calls doStep(t, h) (a model-exchange FMU: integrates it from t to t + h), gets the outputs. Reply `V` + n_out f64 (the Real outputs, then the Integer ones, then the Boolean ones as 1.0 or 0.0, each list in its order), then per String output a u32 byte length and its UTF-8 bytes, or `E` + a message that names the failing call (e.g. `fmi2DoStep at t = 0.25 s returned fmi2Error`) plus any FMU log messages captured since the last step. When doStep returns fmi2Discard and fmi2GetBooleanStatus(fmi2Terminated) says the FMU ended the simulation, the reply is `T` + u8 0 + f64 t_last (fmi2GetRealStatus(fmi2LastSuccessfulTime)) + n_out f64 and the strings (the outputs at t_last); a discard without termination is an `E` that says so. A model-exchange FMU that asks to terminate (terminateSimulation) replies `T` + u8 1 + f64 t (the time it asked at) + the outputs there.
 - `Q` (quit): terminate() and freeInstance() if instantiated, remove the extracted folder, reply `O` (empty body), exit 0. On EOF on stdin: same cleanup, exit 0.
 After an `E` the worker stays alive and answers further frames (the harness will send `Q`).
 
@@ -184,6 +186,141 @@ def send_error(message: str) -> None:
     send(b"E", message.encode("utf-8", "replace"))
 
 
+class Exchange:
+    """A model-exchange FMU's integrator: the harness's native one
+    (harness/src/fmu/native/exchange.rs), operation for operation, so that
+    both backends give the same trajectory bit for bit. One classical RK4
+    step from t to t + h (or to a time event inside it); an indicator that
+    changed sides (z > 0, z <= 0) is bisected to CROSSING_TOLERANCE_S and
+    the event handled at the bracket's far end; events run the event
+    iteration to its fixed point."""
+
+    CROSSING_TOLERANCE_S = 1e-12
+    NODES = (0.0, 0.5, 0.5, 1.0)
+
+    def __init__(self, fmu, states: int, indicators: int):
+        from fmpy.fmi2 import fmi2Real
+
+        self.fmu, self.c = fmu, fmu.component
+        self.nx, self.nz = states, indicators
+        self.x = (fmi2Real * states)()
+        self.stage_state = (fmi2Real * states)()
+        self.trial = (fmi2Real * states)()
+        self.start = [0.0] * states
+        self.stages = [(fmi2Real * states)() for _ in range(4)]
+        self.z = (fmi2Real * indicators)()
+        self.z_trial = (fmi2Real * indicators)()
+        self.next_time_event = None
+
+    def initialize(self, t: float) -> bool:
+        """After exitInitializationMode: whether the model asked to terminate."""
+        if self.iterate():
+            return True
+        self.read_states()
+        self.indicators(t, self.x, self.z)
+        return False
+
+    def step(self, t: float, h: float):
+        """Integrate from t to t + h; the time the model asked to terminate
+        at, or None."""
+        end = t + h
+        while t < end:
+            te = self.next_time_event
+            time_event = te if te is not None and t < te <= end else None
+            t1 = end if time_event is None else time_event
+            self.start[:] = self.x
+            self.integrate(t, t1 - t)
+            if self.nz and self.indicators(t1, self.trial, self.z_trial) and self.crossed():
+                t = self.locate(t, t1)
+                event = True
+            else:
+                t = t1
+                self.x[:] = self.trial
+                event = self.completed(t) or time_event is not None
+            if event and self.event(t):
+                return t
+        self.set_state(end, self.x)
+        return None
+
+    def integrate(self, t: float, dt: float) -> None:
+        stages, start, stage_state = self.stages, self.start, self.stage_state
+        for k, node in enumerate(self.NODES):
+            scale = node * dt
+            for i in range(self.nx):
+                previous = 0.0 if k == 0 else stages[k - 1][i]
+                stage_state[i] = start[i] + scale * previous
+            self.set_state(t + scale, stage_state)
+            self.fmu.fmi2GetDerivatives(self.c, stages[k], self.nx)
+        k1, k2, k3, k4 = stages
+        for i in range(self.nx):
+            self.trial[i] = start[i] + dt / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
+
+    def set_state(self, t: float, x) -> None:
+        self.fmu.fmi2SetTime(self.c, t)
+        if self.nx:
+            self.fmu.fmi2SetContinuousStates(self.c, x, self.nx)
+
+    def indicators(self, t: float, x, out) -> bool:
+        """The indicators at (t, x) into out; True (there are some)."""
+        if not self.nz:
+            return False
+        self.set_state(t, x)
+        self.fmu.fmi2GetEventIndicators(self.c, out, self.nz)
+        return True
+
+    def crossed(self) -> bool:
+        return any((a > 0.0) != (b > 0.0) for a, b in zip(self.z, self.z_trial))
+
+    def locate(self, t0: float, t1: float) -> float:
+        before, after = t0, t1
+        after_state = list(self.trial)
+        while after - before > self.CROSSING_TOLERANCE_S:
+            middle = before + 0.5 * (after - before)
+            if middle <= before or middle >= after:
+                break
+            self.integrate(t0, middle - t0)
+            self.indicators(middle, self.trial, self.z_trial)
+            if self.crossed():
+                after = middle
+                after_state = list(self.trial)
+            else:
+                before = middle
+        self.x[:] = after_state
+        self.set_state(after, self.x)
+        return after
+
+    def completed(self, t: float) -> bool:
+        self.set_state(t, self.x)
+        enter, terminate = self.fmu.completedIntegratorStep()
+        self.indicators(t, self.x, self.z)
+        return enter or terminate
+
+    def event(self, t: float) -> bool:
+        """An event at t; whether the model asked to terminate."""
+        self.fmu.enterEventMode()
+        if self.iterate():
+            return True
+        self.read_states()
+        self.indicators(t, self.x, self.z)
+        return False
+
+    def iterate(self) -> bool:
+        """The event iteration, then continuous-time mode; whether the model
+        asked to terminate."""
+        needed = True
+        while needed:
+            needed, terminate, _, _, time_defined, time = self.fmu.newDiscreteStates()
+            if terminate:
+                return True
+        self.next_time_event = time if time_defined else None
+        self.fmu.enterContinuousTimeMode()
+        return False
+
+    def read_states(self) -> None:
+        if self.nx:
+            self.fmu.fmi2GetContinuousStates(self.c, self.x, self.nx)
+
+
 class FmuCallError(Exception):
     """An FMI call that returned a status above fmi2Warning."""
 
@@ -199,6 +336,7 @@ class Plant:
         self._channel = channel
         self.log = []  # FMU log messages since the current request began
         self.fmu = None
+        self.exchange = None  # the integrator of a model-exchange FMU
         self.unzip_dir = None
         self.worst_status = 0  # the worst status an FMI call returned
         self.step_body_len = None  # set once an init has succeeded
@@ -251,8 +389,8 @@ class Plant:
             raise ProtocolError("init: this worker has loaded its FMU already (one init per worker)")
         fmpy = self._fmpy
         md = fmpy.read_model_description(request["fmu"])
-        if md.coSimulation is None:
-            raise ProtocolError(f"init: {request['fmu']} is not a co-simulation FMU")
+        if md.coSimulation is None and md.modelExchange is None:
+            raise ProtocolError(f"init: {request['fmu']} has no FMI 2.0 interface")
         of_type = {
             "inputs": ("Real",), "outputs": ("Real",),
             "integer_outputs": ("Integer", "Enumeration"), "boolean_outputs": ("Boolean",),
@@ -266,9 +404,11 @@ class Plant:
                         f"init: {kind}: no {' or '.join(types)} variable has valueReference {vr}")
 
         self.unzip_dir = fmpy.extract(request["fmu"])
-        self.fmu = fmpy.fmi2.FMU2Slave(
+        interface, kind = ((md.coSimulation, fmpy.fmi2.FMU2Slave) if md.coSimulation is not None
+                           else (md.modelExchange, fmpy.fmi2.FMU2Model))
+        self.fmu = kind(
             guid=md.guid, unzipDirectory=self.unzip_dir,
-            modelIdentifier=md.coSimulation.modelIdentifier,
+            modelIdentifier=interface.modelIdentifier,
             instanceName=request.get("instance", "settle"))
         self._call(self.fmu.instantiate, callbacks=self._callbacks, loggingOn=True)
         self._call(self.fmu.setupExperiment, startTime=float(request.get("start_time_s", 0.0)))
@@ -279,6 +419,11 @@ class Plant:
             if pairs:
                 self._call(setter, [vr for vr, _ in pairs], [value for _, value in pairs])
         self._call(self.fmu.exitInitializationMode)
+        if md.coSimulation is None:
+            self.exchange = Exchange(self.fmu, len(md.derivatives), md.numberOfEventIndicators)
+            if self._call(self.exchange.initialize, float(request.get("start_time_s", 0.0))):
+                raise ProtocolError("init: the model asked to terminate in its initial "
+                                    "event iteration")
         self._prepare_step(request["inputs"], request["outputs"],
                            request.get("integer_outputs", []), request.get("boolean_outputs", []),
                            request.get("string_outputs", []))
@@ -377,7 +522,16 @@ class Plant:
         t = self.time_and_step[0]
         try:
             fmu.fmi2SetReal(component, self.in_vrs, self.n_in, self.in_values)
-            fmu.fmi2DoStep(component, t, self.time_and_step[1], 1)
+            if self.exchange is None:
+                fmu.fmi2DoStep(component, t, self.time_and_step[1], 1)
+            else:
+                asked = self.exchange.step(t, self.time_and_step[1])
+                if asked is not None:
+                    self._get_outputs()
+                    self.step_body_len = None  # the model ended the simulation
+                    send(b"T", struct.pack("<Bd", 1, asked) + bytes(self.out_values)
+                         + self._strings())
+                    return
             self._get_outputs()
         except self._fmpy.fmi1.FMICallException as e:
             self.worst_status = max(self.worst_status, e.status)
@@ -412,7 +566,8 @@ class Plant:
         self._call(fmu.fmi2GetRealStatus, fmu.component, fmi2LastSuccessfulTime,
                    ctypes.byref(t_last))
         self._call(self._get_outputs)
-        send(b"T", struct.pack("<d", t_last.value) + bytes(self.out_values) + self._strings())
+        send(b"T", struct.pack("<Bd", 0, t_last.value) + bytes(self.out_values)
+             + self._strings())
 
     def _step_problem(self, body_length: int) -> str:
         if self.failure is not None:

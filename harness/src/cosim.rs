@@ -397,7 +397,11 @@ pub fn simulate_until(run: &mut Run, observer: &mut dyn Observer, stop: &Stop) -
             .iter()
             .filter(|(at, _)| crossed(*at, t_ns, clock.step_ns))
             .map(|(_, what)| (Level::Info, what.to_string()))
-            .chain(b.notices.drain(..).map(|n| (Level::Info, format!("plant: {n}"))))
+            .chain(
+                b.notices
+                    .drain(..)
+                    .map(|n| (Level::Info, format!("plant: {n}"))),
+            )
             .chain(changes.into_iter().map(|c| (Level::Warning, c)));
         for (level, message) in events {
             if let Err(e) = observer.event(t_ns, level, &message) {

@@ -1,4 +1,5 @@
-//! FMI 2.0 co-simulation FMUs as plants, and settle's plants as FMUs.
+//! FMI 2.0 FMUs as plants (co-simulation, and model exchange integrated by
+//! settle), and settle's plants as FMUs.
 //!
 //! - [`description`]: `modelDescription.xml`, read with limits;
 //! - [`archive`]: the zip, unpacked with path checks;
@@ -12,8 +13,10 @@
 //!
 //! Both backends run the same FMU through the same calls — instantiate,
 //! setup experiment, initialization mode with the start values, then per
-//! communication step set inputs, `fmi2DoStep`, get outputs — so that the
-//! same FMU gives the same trajectory on either.
+//! communication step set inputs, `fmi2DoStep` (a model-exchange FMU: the
+//! same RK4 step and event handling, [`native`]'s `exchange` and the
+//! worker's `Exchange`), get outputs — so that the same FMU gives the same
+//! trajectory on either.
 
 mod affinity;
 pub mod archive;

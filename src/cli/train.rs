@@ -117,14 +117,18 @@ fn place(args: &Args) -> Result<Trained, String> {
             args.run.display()
         ));
     }
-    let ports = ["/tick.reference.q", "/tick.reference.qd", "/tick.reference.qdd"]
-        .into_iter()
-        .chain([
-            "/tick.sensors.q",
-            "/tick.sensors.qd",
-            "/tick.sensors.theta",
-            "/tick.sensors.thetad",
-        ]);
+    let ports = [
+        "/tick.reference.q",
+        "/tick.reference.qd",
+        "/tick.reference.qdd",
+    ]
+    .into_iter()
+    .chain([
+        "/tick.sensors.q",
+        "/tick.sensors.qd",
+        "/tick.sensors.theta",
+        "/tick.sensors.thetad",
+    ]);
     for (port, series) in ports.zip(desired.iter().chain(&sensed)) {
         if let Some(k) = series.iter().position(|v| v.len() != n) {
             return Err(format!(

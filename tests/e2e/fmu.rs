@@ -292,7 +292,9 @@ fn fmpy_simulates(
 
 /// A JSON array of numbers.
 fn numbers(array: &serde_json::Value) -> Vec<f64> {
-    let array = array.as_array().unwrap_or_else(|| panic!("not an array: {array}"));
+    let array = array
+        .as_array()
+        .unwrap_or_else(|| panic!("not an array: {array}"));
     array.iter().map(|v| v.as_f64().unwrap()).collect()
 }
 
@@ -801,7 +803,12 @@ impl Bounces {
         loop {
             let next = times.last().unwrap() + 2.0 * speeds.last().unwrap() / g;
             if next > until {
-                break Bounces { g, times, speeds, h0 };
+                break Bounces {
+                    g,
+                    times,
+                    speeds,
+                    h0,
+                };
             }
             times.push(next);
             speeds.push(e * speeds.last().unwrap());
@@ -820,7 +827,8 @@ impl Bounces {
 }
 
 #[test]
-fn a_model_exchange_fmu_is_integrated_with_its_bounces_where_the_physics_puts_them() {
+fn a_model_exchange_fmu_is_integrated_on_both_backends_with_its_bounces_where_the_physics_puts_them()
+ {
     if crate::skip(crate::Needs::Python) {
         return;
     }
@@ -852,22 +860,52 @@ signal = "/tick.plant.h[0]"
             fmu.display()
         )
     };
-    w.write("native.toml", &scenario("native"));
-    let out = run(&w, "native.toml", "native.mcap", 0);
-    let report: serde_json::Value = serde_json::from_str(out.trim()).unwrap();
-    assert_eq!(report["outcome"], "completed", "{report:#}");
     let analytic = Bounces::new(1.0, 9.81, 0.8, 3.0);
     assert_eq!(analytic.times.len(), 6);
-    let ticks = states(&w.path().join("native.mcap"));
-    assert_eq!(ticks.len(), 3001);
-    let mut worst = 0.0f64;
-    for (j, tick) in ticks.iter().enumerate() {
-        let t = j as f64 * 1e-3;
-        worst = worst.max((tick["h"][0] - analytic.height(t)).abs());
-        let bounced = analytic.times.iter().filter(|&&tb| tb <= t).count() as f64;
-        assert_eq!(tick["bounces"][0], bounced, "t = {t} s: {tick:?}");
+    for backend in ["native", "fmpy"] {
+        w.write(&format!("{backend}.toml"), &scenario(backend));
+        let out = run(
+            &w,
+            &format!("{backend}.toml"),
+            &format!("{backend}.mcap"),
+            0,
+        );
+        let report: serde_json::Value = serde_json::from_str(out.trim()).unwrap();
+        assert_eq!(report["outcome"], "completed", "{report:#}");
+        let ticks = states(&w.path().join(format!("{backend}.mcap")));
+        assert_eq!(ticks.len(), 3001);
+        let mut worst = 0.0f64;
+        for (j, tick) in ticks.iter().enumerate() {
+            let t = j as f64 * 1e-3;
+            worst = worst.max((tick["h"][0] - analytic.height(t)).abs());
+            let bounced = analytic.times.iter().filter(|&&tb| tb <= t).count() as f64;
+            assert_eq!(
+                tick["bounces"][0], bounced,
+                "{backend}, t = {t} s: {tick:?}"
+            );
+        }
+        assert!(worst < 1e-9, "{backend}: largest height error {worst:e} m");
+        // A time event at 1.2 s where the model asks to terminate: the run
+        // ends there, completed, after its 2 bounces.
+        w.write(
+            "stop.toml",
+            &scenario(backend).replace("outputs = {", "start = { stop_time_s = 1.2 }\noutputs = {"),
+        );
+        let stop = format!("{backend}-stop.mcap");
+        let out = run(&w, "stop.toml", &stop, 0);
+        let report: serde_json::Value = serde_json::from_str(out.trim()).unwrap();
+        assert_eq!(report["outcome"], "completed", "{report:#}");
+        let ended = &report["ended_by_plant"];
+        assert_eq!(ended["t_s"], 1.2, "{report:#}");
+        let reason = ended["reason"].as_str().unwrap();
+        assert!(reason.contains("terminateSimulation"), "{report:#}");
+        let stopped = states(&w.path().join(&stop));
+        assert_eq!(stopped.len(), 1201);
+        assert_eq!(stopped.last().unwrap()["bounces"][0], 2.0);
     }
-    assert!(worst < 1e-9, "largest height error {worst:e} m");
+    // The fmpy worker integrates as the native backend does, operation
+    // for operation.
+    assert_bit_for_bit(&w.path().join("native.mcap"), &w.path().join("fmpy.mcap"));
     // fmpy's simulate_fmu (CVode to a relative tolerance of 10⁻¹⁰, its own
     // event location) finds the same bounces, each within 10⁻⁸ s.
     let options = ["--relative-tolerance", "1e-10"];
@@ -881,39 +919,6 @@ signal = "/tick.plant.h[0]"
     for (exact, fmpy) in analytic.times.iter().zip(&fmpy_bounces) {
         assert!((exact - fmpy).abs() < 1e-8, "{exact} s, fmpy {fmpy} s");
     }
-    // A time event at 1.2 s where the model asks to terminate: the run
-    // ends there, completed, after its 2 bounces.
-    w.write(
-        "stop.toml",
-        &scenario("native").replace(
-            "outputs = {",
-            "start = { stop_time_s = 1.2 }\noutputs = {",
-        ),
-    );
-    let out = run(&w, "stop.toml", "stop.mcap", 0);
-    let report: serde_json::Value = serde_json::from_str(out.trim()).unwrap();
-    assert_eq!(report["outcome"], "completed", "{report:#}");
-    let ended = &report["ended_by_plant"];
-    assert_eq!(ended["t_s"], 1.2, "{report:#}");
-    assert!(
-        ended["reason"]
-            .as_str()
-            .unwrap()
-            .contains("terminateSimulation"),
-        "{report:#}"
-    );
-    let stopped = states(&w.path().join("stop.mcap"));
-    assert_eq!(stopped.len(), 1201);
-    assert_eq!(stopped.last().unwrap()["bounces"][0], 2.0);
-    // The fmpy backend steps co-simulation only: refused at the field.
-    w.write("fmpy.toml", &scenario("fmpy"));
-    let refused = w.scenario(&["run", "fmpy.toml", "--out", "fmpy.mcap"]);
-    assert_exit(&refused, 2);
-    let (_, err) = text(&refused);
-    assert!(
-        err.contains("plant.backend") && err.contains("model-exchange"),
-        "{err}"
-    );
 }
 
 #[test]
@@ -937,7 +942,12 @@ fn a_string_output_is_logged_on_events_whenever_it_changes_on_both_backends() {
         );
         w.write(&format!("{backend}.toml"), &scenario);
         let file = w.path().join(format!("{backend}.mcap"));
-        run(&w, &format!("{backend}.toml"), &format!("{backend}.mcap"), 0);
+        run(
+            &w,
+            &format!("{backend}.toml"),
+            &format!("{backend}.mcap"),
+            0,
+        );
         let said: Vec<(u64, String)> = crate::payloads(&file)["/events"]
             .iter()
             .map(|(t_ns, data)| {

@@ -22,7 +22,14 @@ fn every_message_decodes_and_validates_against_its_schema_in_python() {
     let groups: Vec<&String> = last.keys().collect();
     assert_eq!(
         groups,
-        ["actuators", "command", "internal", "plant", "reference", "sensors"],
+        [
+            "actuators",
+            "command",
+            "internal",
+            "plant",
+            "reference",
+            "sensors"
+        ],
         "{report:#}"
     );
     for group in harness::record::topics::FRAME {
@@ -35,7 +42,11 @@ fn every_message_decodes_and_validates_against_its_schema_in_python() {
         let empty = serde_json::Map::new();
         let theirs = last[field].as_object().unwrap_or(&empty);
         let ports: Vec<&String> = theirs.keys().collect();
-        let nonempty: Vec<&String> = ours.iter().filter(|(_, v)| !v.is_empty()).map(|(k, _)| k).collect();
+        let nonempty: Vec<&String> = ours
+            .iter()
+            .filter(|(_, v)| !v.is_empty())
+            .map(|(k, _)| k)
+            .collect();
         assert_eq!(ports, nonempty, "{group}");
         for (port, values) in theirs {
             let python: Vec<f64> = values
@@ -97,8 +108,14 @@ fn the_same_scenario_and_seed_give_identical_payloads() {
     assert!(a == b, "two runs of one scenario and seed differ");
     // The noise is drawn from the seed: another seed senses differently.
     let group = |file: &str, g: &str| crate::signals(&w.path().join(file), g);
-    assert_ne!(group("a.mcap", "/tick.sensors"), group("c.mcap", "/tick.sensors"));
-    assert_eq!(group("a.mcap", "/tick.reference"), group("c.mcap", "/tick.reference"));
+    assert_ne!(
+        group("a.mcap", "/tick.sensors"),
+        group("c.mcap", "/tick.sensors")
+    );
+    assert_eq!(
+        group("a.mcap", "/tick.reference"),
+        group("c.mcap", "/tick.reference")
+    );
 }
 
 /// A run of [`BASE`] lasting 10⁵ s, recording to `out` in `w` (with
@@ -254,10 +271,7 @@ fn bundled_recordings_open_in_the_typescript_reader_with_protobufjs() {
         let python = python_check(file, false);
         assert_eq!(report["topics"], python["topics"], "{}", file.display());
         assert_eq!(report["messages"], python["messages"]);
-        assert_eq!(
-            report["topic_read"]["count"],
-            python["topics"]["/tick"]
-        );
+        assert_eq!(report["topic_read"]["count"], python["topics"]["/tick"]);
         assert!(
             report["window"]["count"].as_u64().unwrap() > 0,
             "{report:#}"

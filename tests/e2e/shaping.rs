@@ -155,12 +155,7 @@ duration_s = 0.1
         (zeta / expected_zeta - 1.0).abs() < 0.2,
         "ζ = {zeta}, D/(2√(K I)) = {expected_zeta}: {v}"
     );
-    let missing = w.scenario(&[
-        "identify",
-        "run.mcap",
-        "--signal",
-        "/tick.plant.nothing[0]",
-    ]);
+    let missing = w.scenario(&["identify", "run.mcap", "--signal", "/tick.plant.nothing[0]"]);
     assert_exit(&missing, 2);
 }
 

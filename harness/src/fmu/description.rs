@@ -190,10 +190,8 @@ impl ModelDescription {
                 "fmiVersion is \"{fmi_version}\"; settle runs FMI 2.0 FMUs only"
             ));
         }
-        let (interface, element) = match (
-            child(root, "CoSimulation"),
-            child(root, "ModelExchange"),
-        ) {
+        let (interface, element) = match (child(root, "CoSimulation"), child(root, "ModelExchange"))
+        {
             (Some(cs), _) => (Interface::CoSimulation, cs),
             (None, Some(me)) => (model_exchange(root)?, me),
             (None, None) => {
@@ -246,12 +244,12 @@ impl ModelDescription {
 fn model_exchange(root: roxmltree::Node<'_, '_>) -> Result<Interface, DescriptionError> {
     let states = child(root, "ModelStructure")
         .and_then(|s| child(s, "Derivatives"))
-        .map_or(0, |d| d.children().filter(|n| n.has_tag_name("Unknown")).count());
+        .map_or(0, |d| {
+            d.children().filter(|n| n.has_tag_name("Unknown")).count()
+        });
     let event_indicators = match root.attribute("numberOfEventIndicators") {
         Some(n) => n.parse::<usize>().map_err(|_| {
-            DescriptionError::Invalid(format!(
-                "numberOfEventIndicators is \"{n}\", not a count"
-            ))
+            DescriptionError::Invalid(format!("numberOfEventIndicators is \"{n}\", not a count"))
         })?,
         None => 0,
     };
@@ -387,7 +385,10 @@ mod tests {
                 "<ModelStructure><Derivatives><Unknown index=\"1\"/><Unknown index=\"2\"/>\
                  </Derivatives></ModelStructure>",
             )
-            .replace("guid=\"{abc}\"", "guid=\"{abc}\" numberOfEventIndicators=\"1\"");
+            .replace(
+                "guid=\"{abc}\"",
+                "guid=\"{abc}\" numberOfEventIndicators=\"1\"",
+            );
         let md = ModelDescription::parse(&me).unwrap();
         assert_eq!(
             md.interface,

@@ -5,9 +5,7 @@
 //! variable's type. A name
 //! that does not exist is reported with the closest names there are.
 
-use super::description::{
-    Causality, Interface, ModelDescription, ScalarVariable, Variability, VariableType,
-};
+use super::description::{Causality, ModelDescription, ScalarVariable, Variability, VariableType};
 use std::path::Path;
 
 use super::{Value, archive};
@@ -58,7 +56,7 @@ pub fn fit(spec: &FmuPlantSpec, fmu: &Path) -> Result<Mapping, Vec<Problem>> {
         vec![problem(
             field,
             e.to_string(),
-            "an FMI 2.0 FMU (co-simulation, or model exchange on the native backend)",
+            "an FMI 2.0 FMU (co-simulation or model exchange)",
         )]
     })?;
     let mut problems = Vec::new();
@@ -74,16 +72,6 @@ pub fn fit(spec: &FmuPlantSpec, fmu: &Path) -> Result<Mapping, Vec<Problem>> {
             "plant.python",
             "an interpreter for the native backend",
             "`python` with backend = \"fmpy\" only",
-        ));
-    }
-    if spec.backend == FmuBackend::Fmpy
-        && matches!(description.interface, Interface::ModelExchange { .. })
-    {
-        problems.push(problem(
-            "plant.backend",
-            "the FMU has only a model-exchange interface, which settle integrates on the \
-             native backend",
-            "backend = \"native\" for this FMU",
         ));
     }
     if spec.backend == FmuBackend::Native && description.needs_python_host() {
@@ -397,7 +385,10 @@ mod tests {
         assert_eq!(problems[1].path, "plant.events[2]");
         assert!(problems[1].message.contains(r#""phase""#), "{problems:?}");
         s.events.truncate(1);
-        assert_eq!(map(&s, &description()).unwrap().events, [("phase".to_string(), 0)]);
+        assert_eq!(
+            map(&s, &description()).unwrap().events,
+            [("phase".to_string(), 0)]
+        );
     }
 
     #[test]

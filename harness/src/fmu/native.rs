@@ -19,7 +19,6 @@ use libloading::Library;
 
 mod exchange;
 
-
 use super::archive::{Unpacked, unpack};
 use super::description::Interface;
 use super::fmi2::*;
@@ -389,7 +388,12 @@ impl Native {
             )
         };
         self.check("fmi2GetString", t_s, status)?;
-        for (k, (&pointer, kept)) in self.string_pointers.iter().zip(&mut self.strings).enumerate() {
+        for (k, (&pointer, kept)) in self
+            .string_pointers
+            .iter()
+            .zip(&mut self.strings)
+            .enumerate()
+        {
             if pointer.is_null() {
                 return Err(format!(
                     "fmi2GetString at t = {t_s} s gave no string for value reference {}",
@@ -437,9 +441,8 @@ impl Native {
         let discarded = format!("fmi2DoStep at t = {t_s} s returned fmi2Discard");
         let mut terminated = FMI2_FALSE;
         // SAFETY: the instance is live; the value is written through a valid pointer.
-        let status = unsafe {
-            (cs.get_boolean_status)(self.component, FMI2_TERMINATED, &mut terminated)
-        };
+        let status =
+            unsafe { (cs.get_boolean_status)(self.component, FMI2_TERMINATED, &mut terminated) };
         if status != FMI2_OK && status != FMI2_WARNING {
             return Err(format!(
                 "{discarded}, and fmi2GetBooleanStatus(fmi2Terminated) returned {}{}",
@@ -456,9 +459,8 @@ impl Native {
         }
         let mut last_s = t_s;
         // SAFETY: as above.
-        let status = unsafe {
-            (cs.get_real_status)(self.component, FMI2_LAST_SUCCESSFUL_TIME, &mut last_s)
-        };
+        let status =
+            unsafe { (cs.get_real_status)(self.component, FMI2_LAST_SUCCESSFUL_TIME, &mut last_s) };
         self.check("fmi2GetRealStatus", t_s, status)?;
         self.get_outputs(last_s, outputs)?;
         Ok(Stepped::Terminated {

@@ -276,14 +276,16 @@ impl Backend for Worker {
         // Formatted only if the step fails: this is the hot path.
         let doing = format_args!("stepping from t = {t_s} s");
         match self.receive(self.step_timeout, &doing)? {
-            b'T' if self.body().len() >= 8 => {
-                let (last, values) = self.reply[1..].split_at(8);
+            b'T' if self.body().len() >= 9 => {
+                let how = match self.reply[1] {
+                    0 => Termination::Discarded,
+                    1 => Termination::Asked,
+                    other => return Err(format!("the worker sent a termination of kind {other}")),
+                };
+                let (last, values) = self.reply[2..].split_at(8);
                 read_values(values, outputs, &mut self.strings)?;
                 let t_s = f64::from_le_bytes(last.try_into().expect("8 bytes"));
-                Ok(Stepped::Terminated {
-                    t_s,
-                    how: Termination::Discarded,
-                })
+                Ok(Stepped::Terminated { t_s, how })
             }
             tag => self.values_of(tag, &doing, outputs).map(|()| Stepped::Done),
         }

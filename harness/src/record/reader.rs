@@ -346,7 +346,9 @@ fn channel_ports(
         format!(
             "{topic} holds {} messages ({schema_name}), not {}",
             channel.message_encoding,
-            field.map_or("a signal topic".to_string(), |f| format!("a signal group {f}"))
+            field.map_or("a signal topic".to_string(), |f| format!(
+                "a signal group {f}"
+            ))
         )
     };
     match (channel.message_encoding.as_str(), schema, field) {
@@ -394,7 +396,10 @@ fn group_field(data: &[u8], name: &str, field: &str) -> Result<(u32, String), St
         .find(|f| f.name() == field && f.r#type() == Type::Message)
         .ok_or_else(|| format!("{name} has no message field {field}"))?;
     let number = u32::try_from(found.number()).map_err(|_| format!("field {field}'s number"))?;
-    Ok((number, found.type_name().trim_start_matches('.').to_string()))
+    Ok((
+        number,
+        found.type_name().trim_start_matches('.').to_string(),
+    ))
 }
 
 /// The message `name` (package and message, `settle.PlantState`) of a
@@ -503,7 +508,10 @@ mod tests {
             wire::encode(&models::port::Signals::new(&layout, values), &mut out);
             out
         };
-        let schema = schema::file_set("settle", vec![schema::signals_message("PlantState", &layout)]);
+        let schema = schema::file_set(
+            "settle",
+            vec![schema::signals_message("PlantState", &layout)],
+        );
         let (a, b) = (encoded(&[0.1, -2.0, 3.0]), encoded(&[0.2, -1.0, 4.0]));
         let protobuf = recording(
             "protobuf",
@@ -582,7 +590,10 @@ mod tests {
     #[test]
     fn a_message_that_breaks_its_schema_fails_the_read_with_where() {
         let layout = models::port::Layout::new(vec![models::port::Port::new("q", "rad", 1, "")]);
-        let schema = schema::file_set("settle", vec![schema::signals_message("PlantState", &layout)]);
+        let schema = schema::file_set(
+            "settle",
+            vec![schema::signals_message("PlantState", &layout)],
+        );
         let good = [0x0a, 8, 0, 0, 0, 0, 0, 0, 0xf0, 0x3f];
         let cut: &[u8] = &good[..6];
         let bad = recording(

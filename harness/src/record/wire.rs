@@ -109,9 +109,9 @@ pub fn doubles(message: &[u8], number: u32) -> Result<Vec<f64>, String> {
             continue;
         }
         match value {
-            Value::Fixed64(bytes) => values.push(f64::from_le_bytes(
-                bytes.try_into().expect("8 bytes"),
-            )),
+            Value::Fixed64(bytes) => {
+                values.push(f64::from_le_bytes(bytes.try_into().expect("8 bytes")))
+            }
             Value::LengthDelimited(bytes) => {
                 if bytes.len() % 8 != 0 {
                     return Err(format!(

@@ -219,13 +219,26 @@ impl Exchange {
     /// The indicators at (`t`, the trial's states if `trial`, else the
     /// current ones): into `self.z_trial` for a trial, returning whether
     /// one changed sign from `self.z`; else into `self.z`.
-    fn indicators_at(&mut self, checker: &Checker<'_>, t: f64, trial: bool) -> Result<bool, String> {
+    fn indicators_at(
+        &mut self,
+        checker: &Checker<'_>,
+        t: f64,
+        trial: bool,
+    ) -> Result<bool, String> {
         if self.z.is_empty() {
             return Ok(false);
         }
-        let which = if trial { StateOf::Trial } else { StateOf::Current };
+        let which = if trial {
+            StateOf::Trial
+        } else {
+            StateOf::Current
+        };
         self.set_state(checker, t, which)?;
-        let out = if trial { &mut self.z_trial } else { &mut self.z };
+        let out = if trial {
+            &mut self.z_trial
+        } else {
+            &mut self.z
+        };
         // SAFETY: the buffer has one element per indicator.
         let status =
             unsafe { (self.api.get_event_indicators)(self.component, out.as_mut_ptr(), out.len()) };
