@@ -236,7 +236,10 @@ class Exchange:
             else:
                 t = t1
                 self.x[:] = self.trial
-                event = self.completed(t) or time_event is not None
+                enter, terminate = self.completed(t)
+                if terminate:
+                    return t
+                event = enter or time_event is not None
             if event and self.event(t):
                 return t
         self.set_state(end, self.x)
@@ -289,11 +292,12 @@ class Exchange:
         self.set_state(after, self.x)
         return after
 
-    def completed(self, t: float) -> bool:
+    def completed(self, t: float):
+        """completedIntegratorStep at t: (enter event mode, terminate)."""
         self.set_state(t, self.x)
         enter, terminate = self.fmu.completedIntegratorStep()
         self.indicators(t, self.x, self.z)
-        return enter or terminate
+        return enter, terminate
 
     def event(self, t: float) -> bool:
         """An event at t; whether the model asked to terminate."""

@@ -12,8 +12,8 @@
 //!     side, z ≤ 0 on the other):
 //!         bisect the step until the first crossing is bracketed within
 //!         CROSSING_TOLERANCE_S; go to its far end t_e; event at t_e
-//!     else: go to t₁; fmi2CompletedIntegratorStep; an event there if it
-//!         asks for one, or if t₁ = t_ev
+//!     else: go to t₁; fmi2CompletedIntegratorStep: the end if it asks to
+//!         terminate, an event there if it asks for one or if t₁ = t_ev
 //! ```
 //!
 //! An event is `fmi2EnterEventMode`, `fmi2NewDiscreteStates` until no new
@@ -65,6 +65,16 @@ pub struct Exchange {
     z_trial: Vec<f64>,
     /// The next time event the FMU announced.
     next_time_event: Option<f64>,
+}
+
+/// What a model asks for after a completed integrator step.
+enum Completed {
+    /// Nothing: integration goes on.
+    Continue,
+    /// A step event.
+    Event,
+    /// The end of the simulation.
+    Terminate,
 }
 
 /// Where an event left the model.
@@ -158,8 +168,11 @@ impl Exchange {
             } else {
                 t = t1;
                 self.x.copy_from_slice(&self.trial);
-                let asked = self.completed_step(checker, t)?;
-                asked || time_event.is_some()
+                match self.completed_step(checker, t)? {
+                    Completed::Terminate => return Ok(Some(t)),
+                    Completed::Event => true,
+                    Completed::Continue => time_event.is_some(),
+                }
             };
             if event && matches!(self.event(checker, t)?, Event::Terminate) {
                 return Ok(Some(t));
@@ -272,8 +285,8 @@ impl Exchange {
     }
 
     /// `fmi2CompletedIntegratorStep` at `t` (the model at its new states):
-    /// whether the model asks for an event now.
-    fn completed_step(&mut self, checker: &Checker<'_>, t: f64) -> Result<bool, String> {
+    /// what the model asks for now.
+    fn completed_step(&mut self, checker: &Checker<'_>, t: f64) -> Result<Completed, String> {
         self.set_state(checker, t, StateOf::Current)?;
         let (mut enter, mut terminate) = (FMI2_FALSE, FMI2_FALSE);
         // SAFETY: the instance is live; both flags are written through valid pointers.
@@ -287,7 +300,11 @@ impl Exchange {
         };
         checker.check("fmi2CompletedIntegratorStep", t, status)?;
         self.indicators_at(checker, t, false)?;
-        Ok(enter != FMI2_FALSE || terminate != FMI2_FALSE)
+        Ok(match (terminate != FMI2_FALSE, enter != FMI2_FALSE) {
+            (true, _) => Completed::Terminate,
+            (false, true) => Completed::Event,
+            (false, false) => Completed::Continue,
+        })
     }
 
     /// An event at `t`: event mode, the event iteration, continuous-time
