@@ -151,6 +151,7 @@ def main() -> int:
             check=True,
             stdout=subprocess.DEVNULL,
         )
+        metrics_s = time.perf_counter() - start
         result = {
             "duration_s": args.duration_s,
             "run_s": run_s,
@@ -158,7 +159,7 @@ def main() -> int:
             "by_record": bytes_by_record(run),
             "python": python_queries(run, *window),
             "node": node_queries(run, *window),
-            "settle_metrics_s": time.perf_counter() - start,
+            "settle_metrics_s": metrics_s,
         }
     if args.json:
         print(json.dumps(result))

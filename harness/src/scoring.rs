@@ -140,31 +140,48 @@ impl ScoringPlan {
             message,
         };
         let (signal_path, target_path, jerk_path) = self.paths().map_err(content)?;
-        let (t_s, response) = recording.series(&signal_path)?;
-        let target = match &target_path {
-            Followed::Signal(path) => {
-                let (t_target, target) = recording.series(path)?;
-                if t_target != t_s {
-                    return Err(misaligned(recording, &path.group));
-                }
-                target
+        // Every trace in one pass over the file: the signal, the target
+        // and the jerk if they are recorded, then the effort ports.
+        let target_signal = match &target_path {
+            Followed::Signal(path) => Some(path),
+            Followed::Value(_) | Followed::Final => None,
+        };
+        let elements: Vec<&SignalPath> = std::iter::once(&signal_path)
+            .chain(target_signal)
+            .chain(jerk_path.as_ref())
+            .collect();
+        let wanted: Vec<(&str, &str)> = elements
+            .iter()
+            .map(|p| (p.group.as_str(), p.port.as_str()))
+            .chain(
+                self.effort_ports
+                    .iter()
+                    .map(|p| (topics::ACTUATORS, p.as_str())),
+            )
+            .collect();
+        let mut read = recording.vectors_of(&wanted)?.into_iter();
+        let mut next_element = |path: &SignalPath| {
+            recording.element(path, read.next().expect("one read per port asked"))
+        };
+        let (t_s, response) = next_element(&signal_path)?;
+        let mut aligned = |path: &SignalPath| -> Result<Vec<f64>, ReadError> {
+            let (t, values) = next_element(path)?;
+            if t != t_s {
+                return Err(misaligned(recording, &path.group));
             }
+            Ok(values)
+        };
+        let target = match &target_path {
+            Followed::Signal(path) => aligned(path)?,
             Followed::Value(v) => vec![*v; t_s.len()],
             Followed::Final => final_values(&response),
         };
         let target_jerk = match &jerk_path {
-            Some(path) => {
-                let (t_jerk, jerk) = recording.series(path)?;
-                if t_jerk != t_s {
-                    return Err(misaligned(recording, &path.group));
-                }
-                jerk
-            }
+            Some(path) => aligned(path)?,
             None => Vec::new(),
         };
         let mut effort = Vec::new();
-        for port in &self.effort_ports {
-            let (t_effort, vectors) = recording.vectors(topics::ACTUATORS, port)?;
+        for (port, (t_effort, vectors)) in self.effort_ports.iter().zip(read) {
             if t_effort != t_s {
                 return Err(misaligned(recording, topics::ACTUATORS));
             }

@@ -51,6 +51,9 @@ pub struct Recording {
     ticks: bool,
 }
 
+/// One port at every tick: the times (s) and one vector per tick.
+pub type Vectors = (Vec<f64>, Vec<Vec<f64>>);
+
 /// Where a signal group is in a recording.
 struct Source<'a> {
     /// The topic of its messages.
@@ -196,46 +199,67 @@ impl Recording {
     /// `repeated double` field of the group's message), within `/tick` or,
     /// as settle recorded them before, on a topic of their own, protobuf or
     /// JSON objects of arrays.
-    pub fn vectors(&self, group: &str, port: &str) -> Result<(Vec<f64>, Vec<Vec<f64>>), ReadError> {
-        let source = self.source(group);
+    pub fn vectors(&self, group: &str, port: &str) -> Result<Vectors, ReadError> {
+        let mut read = self.vectors_of(&[(group, port)])?;
+        Ok(read.pop().expect("one port asked, one read"))
+    }
+
+    /// [`Recording::vectors`] of each `(group, port)` of `wanted`, in
+    /// order, read in one pass over the file.
+    pub fn vectors_of(&self, wanted: &[(&str, &str)]) -> Result<Vec<Vectors>, ReadError> {
+        let sources: Vec<Source<'_>> = wanted.iter().map(|(g, _)| self.source(g)).collect();
         let stream = mcap::MessageStream::new(&self.bytes).map_err(|e| self.mcap_error(e))?;
-        let mut decoder: Option<(u16, Decoder)> = None;
-        let mut times = Vec::new();
-        let mut values = Vec::new();
+        let mut decoders: Vec<Option<(u16, Decoder)>> = wanted.iter().map(|_| None).collect();
+        let mut read: Vec<Vectors> = vec![(Vec::new(), Vec::new()); wanted.len()];
         for message in stream {
             let message = message.map_err(|e| self.mcap_error(e))?;
             let channel = &message.channel;
-            if channel.topic != source.topic {
-                continue;
+            for (k, &(group, port)) in wanted.iter().enumerate() {
+                if channel.topic != sources[k].topic {
+                    continue;
+                }
+                let decoder = &mut decoders[k];
+                if decoder.as_ref().is_none_or(|(id, _)| *id != channel.id) {
+                    let new = Decoder::of(channel, &message.data, sources[k].field, group, port)
+                        .map_err(|e| self.content(e))?;
+                    *decoder = Some((channel.id, new));
+                }
+                let (_, decoder) = decoder.as_ref().expect("set for this channel above");
+                let vector = decoder
+                    .read(&message.data)
+                    .map_err(|e| self.content(format!("a message on {group}: {e}")))?;
+                read[k].0.push(seconds(message.log_time));
+                read[k].1.push(vector);
             }
-            if decoder.as_ref().is_none_or(|(id, _)| *id != channel.id) {
-                let new = Decoder::of(channel, &message.data, source.field, group, port)
-                    .map_err(|e| self.content(e))?;
-                decoder = Some((channel.id, new));
+        }
+        for (&(group, _), (times, _)) in wanted.iter().zip(&read) {
+            if times.is_empty() {
+                return Err(self.content(format!("no messages on {group}")));
             }
-            let (_, decoder) = decoder.as_ref().expect("set for this channel above");
-            let vector = decoder
-                .read(&message.data)
-                .map_err(|e| self.content(format!("a message on {group}: {e}")))?;
-            times.push(seconds(message.log_time));
-            values.push(vector);
+            if let Some(k) = (1..times.len()).find(|&k| times[k] <= times[k - 1]) {
+                return Err(self.content(format!(
+                    "{group}: its log times do not increase (t = {} s, then {} s)",
+                    times[k - 1],
+                    times[k]
+                )));
+            }
         }
-        if times.is_empty() {
-            return Err(self.content(format!("no messages on {group}")));
-        }
-        if let Some(k) = (1..times.len()).find(|&k| times[k] <= times[k - 1]) {
-            return Err(self.content(format!(
-                "{group}: its log times do not increase (t = {} s, then {} s)",
-                times[k - 1],
-                times[k]
-            )));
-        }
-        Ok((times, values))
+        Ok(read)
     }
 
     /// The element `path` over time: times (s) and values.
     pub fn series(&self, path: &SignalPath) -> Result<(Vec<f64>, Vec<f64>), ReadError> {
-        let (times, vectors) = self.vectors(&path.group, &path.port)?;
+        let read = self.vectors(&path.group, &path.port)?;
+        self.element(path, read)
+    }
+
+    /// Element `path.index` of the port `path` names, from its vectors
+    /// `read`: times (s) and values.
+    pub fn element(
+        &self,
+        path: &SignalPath,
+        (times, vectors): Vectors,
+    ) -> Result<(Vec<f64>, Vec<f64>), ReadError> {
         let values = vectors
             .iter()
             .map(|v| v.get(path.index).copied())
