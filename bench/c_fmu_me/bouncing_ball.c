@@ -8,7 +8,9 @@
  * parameters `g` (default 9.81 m/s^2), `e` (the coefficient of
  * restitution, default 0.8), `h0_m` (the height it is dropped from at
  * rest, default 1 m) and `stop_time_s` (default 1e300 s, never): a time
- * event there ends the simulation (terminateSimulation). The one event indicator is h: a bounce is a state
+ * event there ends the simulation (terminateSimulation); and the Boolean
+ * `ends_at_rest` (default false): once the ball rests, the next
+ * fmi2CompletedIntegratorStep ends the simulation. The one event indicator is h: a bounce is a state
  * event where h reaches 0 going down, handled in fmi2NewDiscreteStates,
  * which puts the ball at h = 0 going up at e times its speed. A bounce
  * slower than 1e-6 m/s leaves the ball resting on the floor (g no longer
@@ -39,6 +41,8 @@
 enum { VR_H, VR_DER_H, VR_V, VR_DER_V, VR_G, VR_E, VR_H0, VR_STOP_TIME, N_REALS };
 /* Integer value references. */
 enum { VR_BOUNCES };
+/* Boolean value references. */
+enum { VR_ENDS_AT_REST };
 
 /* Slower bounces than this leave the ball resting (m/s). */
 #define REST_SPEED 1e-6
@@ -47,6 +51,7 @@ typedef struct {
     fmi2Real r[N_REALS];
     fmi2Integer bounces;
     int resting;
+    fmi2Boolean ends_at_rest;
     fmi2Real time;
     char *name;
     fmi2CallbackFunctions functions;
@@ -177,8 +182,15 @@ fmi2Status fmi2GetInteger(fmi2Component c, const fmi2ValueReference vr[], size_t
 
 fmi2Status fmi2GetBoolean(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
                           fmi2Boolean value[]) {
-    (void)value;
-    return nvr ? unsupported(c, "fmi2GetBoolean of a variable") : fmi2OK;
+    Instance *inst = c;
+    for (size_t i = 0; i < nvr; i++) {
+        if (vr[i] != VR_ENDS_AT_REST) {
+            LOG_ERROR(inst, "fmi2GetBoolean: no Boolean variable has value reference %u", vr[i]);
+            return fmi2Error;
+        }
+        value[i] = inst->ends_at_rest;
+    }
+    return fmi2OK;
 }
 
 fmi2Status fmi2GetString(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
@@ -208,8 +220,15 @@ fmi2Status fmi2SetInteger(fmi2Component c, const fmi2ValueReference vr[], size_t
 
 fmi2Status fmi2SetBoolean(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
                           const fmi2Boolean value[]) {
-    (void)vr, (void)value;
-    return nvr ? unsupported(c, "fmi2SetBoolean of a variable") : fmi2OK;
+    Instance *inst = c;
+    for (size_t i = 0; i < nvr; i++) {
+        if (vr[i] != VR_ENDS_AT_REST) {
+            LOG_ERROR(inst, "fmi2SetBoolean: no Boolean variable has value reference %u", vr[i]);
+            return fmi2Error;
+        }
+        inst->ends_at_rest = value[i];
+    }
+    return fmi2OK;
 }
 
 fmi2Status fmi2SetString(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
@@ -295,9 +314,10 @@ fmi2Status fmi2EnterContinuousTimeMode(fmi2Component c) {
 fmi2Status fmi2CompletedIntegratorStep(fmi2Component c, fmi2Boolean noSetPrior,
                                        fmi2Boolean *enterEventMode,
                                        fmi2Boolean *terminateSimulation) {
-    (void)c, (void)noSetPrior;
+    Instance *inst = c;
+    (void)noSetPrior;
     *enterEventMode = fmi2False;
-    *terminateSimulation = fmi2False;
+    *terminateSimulation = inst->resting && inst->ends_at_rest ? fmi2True : fmi2False;
     return fmi2OK;
 }
 

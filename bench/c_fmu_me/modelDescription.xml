@@ -60,6 +60,12 @@
       <Real unit="s" start="1e300"/>
     </ScalarVariable>
     <!-- 9 -->
+    <ScalarVariable name="ends_at_rest" valueReference="0" causality="parameter"
+                    variability="fixed"
+                    description="Whether the step after the ball comes to rest ends the simulation">
+      <Boolean start="false"/>
+    </ScalarVariable>
+    <!-- 10 -->
     <ScalarVariable name="bounces" valueReference="0" causality="output" variability="discrete"
                     initial="calculated" description="How many times the ball has bounced">
       <Integer/>
@@ -70,7 +76,7 @@
     <Outputs>
       <Unknown index="1" dependencies=""/>
       <Unknown index="3" dependencies=""/>
-      <Unknown index="9" dependencies=""/>
+      <Unknown index="10" dependencies=""/>
     </Outputs>
     <Derivatives>
       <Unknown index="2" dependencies="3"/>
@@ -81,7 +87,7 @@
       <Unknown index="2" dependencies=""/>
       <Unknown index="3" dependencies=""/>
       <Unknown index="4" dependencies="5"/>
-      <Unknown index="9" dependencies=""/>
+      <Unknown index="10" dependencies=""/>
     </InitialUnknowns>
   </ModelStructure>
 </fmiModelDescription>

@@ -788,7 +788,9 @@ fn integer_and_boolean_outputs_are_ports_like_real_ones_on_both_backends() {
 }
 
 /// The analytic bouncing ball dropped from `h0` at rest (g, restitution
-/// e): the bounce times in `[0, until]`, and the height at `t`.
+/// e), as the C FMU models it: a bounce slower than [`REST_SPEED`] leaves
+/// it resting on the floor. The bounce times in `[0, until]`, the speed
+/// after each, and the height at `t`.
 struct Bounces {
     g: f64,
     times: Vec<f64>,
@@ -796,13 +798,17 @@ struct Bounces {
     h0: f64,
 }
 
+/// The C FMU's resting speed (m/s).
+const REST_SPEED: f64 = 1e-6;
+
 impl Bounces {
     fn new(h0: f64, g: f64, e: f64, until: f64) -> Self {
         let first = (2.0 * h0 / g).sqrt();
         let (mut times, mut speeds) = (vec![first], vec![e * g * first]);
         loop {
-            let next = times.last().unwrap() + 2.0 * speeds.last().unwrap() / g;
-            if next > until {
+            let speed = *speeds.last().unwrap();
+            let next = times.last().unwrap() + 2.0 * speed / g;
+            if speed < REST_SPEED || next > until {
                 break Bounces {
                     g,
                     times,
@@ -811,13 +817,14 @@ impl Bounces {
                 };
             }
             times.push(next);
-            speeds.push(e * speeds.last().unwrap());
+            speeds.push(e * speed);
         }
     }
 
     fn height(&self, t: f64) -> f64 {
         match self.times.iter().rposition(|&tb| tb <= t) {
             None => self.h0 - 0.5 * self.g * t * t,
+            Some(k) if self.speeds[k] < REST_SPEED => 0.0,
             Some(k) => {
                 let s = t - self.times[k];
                 self.speeds[k] * s - 0.5 * self.g * s * s
@@ -902,7 +909,43 @@ signal = "/tick.plant.h[0]"
         let stopped = states(&w.path().join(&stop));
         assert_eq!(stopped.len(), 1201);
         assert_eq!(stopped.last().unwrap()["bounces"][0], 2.0);
+        // With `ends_at_rest`, the step after the bounce that leaves the
+        // ball slower than 10⁻⁶ m/s (the 69th, at 4.0637 s, the bounces
+        // piling up towards t₁(1 + 2e/(1 − e))) ends the simulation from
+        // fmi2CompletedIntegratorStep: at the tick that ends that step.
+        let rest = Bounces::new(1.0, 9.81, 0.8, 5.0);
+        let k = rest.speeds.iter().position(|&u| u < REST_SPEED).unwrap();
+        assert_eq!(k + 1, 69);
+        let rest_tick_s = (rest.times[k] * 1e3).ceil() / 1e3;
+        w.write(
+            "rest.toml",
+            &scenario(backend)
+                .replace("duration_s = 3.0", "duration_s = 5.0")
+                .replace(
+                    "outputs = {",
+                    "start = { ends_at_rest = true }\noutputs = {",
+                ),
+        );
+        let rested = format!("{backend}-rest.mcap");
+        let out = run(&w, "rest.toml", &rested, 0);
+        let report: serde_json::Value = serde_json::from_str(out.trim()).unwrap();
+        let ended = &report["ended_by_plant"];
+        assert_eq!(ended["t_s"], rest_tick_s, "{report:#}");
+        assert!(
+            ended["reason"]
+                .as_str()
+                .unwrap()
+                .contains("terminateSimulation"),
+            "{report:#}"
+        );
+        let ticks = states(&w.path().join(&rested));
+        assert_eq!(ticks.last().unwrap()["bounces"][0], 69.0);
+        assert_eq!(ticks.last().unwrap()["v"][0], 0.0);
     }
+    assert_bit_for_bit(
+        &w.path().join("native-rest.mcap"),
+        &w.path().join("fmpy-rest.mcap"),
+    );
     // The fmpy worker integrates as the native backend does, operation
     // for operation.
     assert_bit_for_bit(&w.path().join("native.mcap"), &w.path().join("fmpy.mcap"));
