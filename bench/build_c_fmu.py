@@ -2,15 +2,17 @@
 """Build a hand-written C FMU of bench/ into OUT_DIR/<name>.fmu.
 
 Usage:
-    python bench/build_c_fmu.py OUT_DIR [--fmu SpringDamperC|BouncingBallME]
+    python bench/build_c_fmu.py OUT_DIR [--fmu SpringDamperC|BouncingBallME|SpringDamper3]
 
-The FMUs: SpringDamperC (bench/c_fmu/spring_damper.c, co-simulation, the
-default) and BouncingBallME (bench/c_fmu_me/bouncing_ball.c, model
-exchange). Compiles the source with
-`gcc -O2 -shared -fPIC -fvisibility=hidden` against the FMI 2.0 headers that
-fmpy ships (fmpy/c-code/; only the fmi2 functions are exported), then zips
-the modelDescription.xml beside it and the library, as
-binaries/linux64/<modelIdentifier>.so, into OUT_DIR/<name>.fmu
+The FMUs: SpringDamperC (bench/c_fmu/spring_damper.c, FMI 2.0
+co-simulation, the default), BouncingBallME (bench/c_fmu_me/bouncing_ball.c,
+FMI 2.0 model exchange) and SpringDamper3 (bench/c_fmu3/spring_damper3.c,
+FMI 3.0 co-simulation). Compiles the source with
+`gcc -O2 -shared -fPIC -fvisibility=hidden` against the FMI 2.0 and 3.0
+headers that fmpy ships (fmpy/c-code/; only the fmi2 or fmi3 functions are
+exported), then zips the modelDescription.xml beside it and the library, as
+binaries/linux64/<modelIdentifier>.so (FMI 3.0:
+binaries/x86_64-linux/<modelIdentifier>.so), into OUT_DIR/<name>.fmu
 (OUT_DIR is created if missing). Prints the FMU's absolute path. Works from
 any working directory; needs gcc and fmpy (for its headers and to read the
 modelIdentifier). Linux x86-64 only, the one platform the FMUs are built for.
@@ -28,17 +30,20 @@ BENCH = Path(__file__).resolve().parent
 SOURCES = {
     "SpringDamperC": BENCH / "c_fmu" / "spring_damper.c",
     "BouncingBallME": BENCH / "c_fmu_me" / "bouncing_ball.c",
+    "SpringDamper3": BENCH / "c_fmu3" / "spring_damper3.c",
 }
-PLATFORM = "linux64"
+# The binaries folder of this platform, by FMI version.
+PLATFORMS = {"2.0": "linux64", "3.0": "x86_64-linux"}
 
 
-def fmi2_headers() -> Path:
-    """The folder of fmpy's copy of fmi2Functions.h."""
+def fmi_headers() -> Path:
+    """The folder of fmpy's copy of fmi2Functions.h and fmi3Functions.h."""
     import fmpy
 
     headers = Path(fmpy.__file__).resolve().parent / "c-code"
-    if not (headers / "fmi2Functions.h").is_file():
-        raise FileNotFoundError(f"no fmi2Functions.h in {headers} (fmpy {fmpy.__version__})")
+    for header in ("fmi2Functions.h", "fmi3Functions.h"):
+        if not (headers / header).is_file():
+            raise FileNotFoundError(f"no {header} in {headers} (fmpy {fmpy.__version__})")
     return headers
 
 
@@ -55,11 +60,11 @@ def build(out_dir: Path, name: str) -> Path:
     with tempfile.TemporaryDirectory() as tmp:
         library = Path(tmp) / f"{model_identifier}.so"
         subprocess.run(["gcc", "-O2", "-shared", "-fPIC", "-fvisibility=hidden", "-Wall",
-                        "-I", str(fmi2_headers()), str(source), "-o", str(library), "-lm"],
+                        "-I", str(fmi_headers()), str(source), "-o", str(library), "-lm"],
                        check=True)
         with zipfile.ZipFile(fmu, "w", zipfile.ZIP_DEFLATED) as archive:
             archive.write(model_description, "modelDescription.xml")
-            archive.write(library, f"binaries/{PLATFORM}/{library.name}")
+            archive.write(library, f"binaries/{PLATFORMS[md.fmiVersion]}/{library.name}")
     return fmu
 
 

@@ -52,6 +52,15 @@ below the table, and in the JSON as "model_exchange":
 {"fmu", "steps", "simulate_fmu_us_per_step", "native_us_per_step", "ratio",
 "target", "met"} (or {"fmu", "error"}).
 
+And it times the native host of FMI 3.0 against that of FMI 2.0 on the same
+model: SpringDamper3 (bench/c_fmu3/, FMI 3.0, its step the same Euler step
+of the same equations as SpringDamperC's) against SpringDamperC, both
+through the native backend's `fmu bench` with input force and outputs x, v,
+µs per step, best of 3 each, and the ratio FMI 3.0/FMI 2.0 against its
+target (<= 2). Printed below the table, in the JSON as "fmi3":
+{"fmu", "steps", "fmi3_us_per_step", "fmi2_us_per_step", "ratio", "target",
+"met"} (or {"fmu", "error"}).
+
 Nothing is pinned to a CPU here: settle pins its own thread and its fmpy
 worker to one CPU (see harness/src/fmu/affinity.rs), and a script-wide
 affinity, inherited by the scenario binary, would take away the CPUs it
@@ -270,13 +279,46 @@ def model_exchange(scenario_bin: Path, tmp: Path, steps: int) -> dict:
             "target": f">= {ME_TARGET:g}", "met": ratio >= ME_TARGET}
 
 
+FMI3_TARGET = 2.0
+
+
+def fmi3_overhead(scenario_bin: Path, tmp: Path, steps: int) -> dict:
+    """The native FMI 3.0 host's step against the FMI 2.0 one's, on the same model."""
+    label = "SpringDamper3 (C, FMI 3.0) vs SpringDamperC (FMI 2.0), native"
+    try:
+        us = {}
+        for name in ("SpringDamper3", "SpringDamperC"):
+            case = Case(name, build_c_fmu(tmp, name), "force", 0.0, ["x", "v"])
+            us[name] = scenario_bench_us(scenario_bin, case, "native", steps)
+    except Exception as e:
+        return {"fmu": label, "error": f"{type(e).__name__}: {e}"}
+    ratio = us["SpringDamper3"] / us["SpringDamperC"]
+    return {"fmu": label, "steps": steps, "fmi3_us_per_step": us["SpringDamper3"],
+            "fmi2_us_per_step": us["SpringDamperC"], "ratio": ratio,
+            "target": f"<= {FMI3_TARGET:g}", "met": ratio <= FMI3_TARGET}
+
+
+def fmi3_line(result: dict) -> str:
+    """The FMI 3.0 host result as a line under the table."""
+    return comparison_line(result, "FMI 3.0", "fmi3_us_per_step", "FMI 2.0", "fmi2_us_per_step",
+                           f"FMI 3.0/FMI 2.0 {result.get('ratio', 0):.2f} (<= {FMI3_TARGET:g})")
+
+
 def model_exchange_line(result: dict) -> str:
     """The model-exchange result as a line under the table."""
+    return comparison_line(result, "simulate_fmu", "simulate_fmu_us_per_step", "native",
+                           "native_us_per_step",
+                           f"simulate_fmu/native {result.get('ratio', 0):.1f} (>= {ME_TARGET:g})")
+
+
+def comparison_line(result: dict, first: str, first_key: str, second: str, second_key: str,
+                    ratio: str) -> str:
+    """Two step costs, their ratio against its target and whether it is met."""
     if "error" in result:
         return f"{result['fmu']}: {result['error']}"
-    return (f"{result['fmu']}: simulate_fmu {result['simulate_fmu_us_per_step']:.3f} µs/step, "
-            f"native {result['native_us_per_step']:.3f} µs/step, simulate_fmu/native "
-            f"{result['ratio']:.1f} (>= {ME_TARGET:g}) {'met' if result['met'] else 'MISSED'}")
+    return (f"{result['fmu']}: {first} {result[first_key]:.3f} µs/step, "
+            f"{second} {result[second_key]:.3f} µs/step, {ratio} "
+            f"{'met' if result['met'] else 'MISSED'}")
 
 
 def failures(result: dict) -> list:
@@ -324,16 +366,20 @@ def main(argv) -> int:
         else:
             cases = [args.case]
         results = [measure(case, args.steps, args.scenario_bin) for case in cases]
-        exchange = (model_exchange(args.scenario_bin, Path(tmp), args.steps)
-                    if args.case is None else None)
+        suite_only = args.case is None
+        exchange = model_exchange(args.scenario_bin, Path(tmp), args.steps) if suite_only else None
+        fmi3 = fmi3_overhead(args.scenario_bin, Path(tmp), args.steps) if suite_only else None
     if args.json:
-        out = {"fmus": results} | ({"model_exchange": exchange} if exchange else {})
+        out = {"fmus": results} | ({"model_exchange": exchange, "fmi3": fmi3} if suite_only else {})
         RESULT_OUT.write(json.dumps(out) + "\n")
     else:
-        lines = [table(results)] + ([model_exchange_line(exchange)] if exchange else [])
+        lines = [table(results)]
+        if suite_only:
+            lines += [model_exchange_line(exchange), fmi3_line(fmi3)]
         RESULT_OUT.write("\n".join(lines) + "\n")
     RESULT_OUT.flush()
-    failed = any(failures(result) for result in results) or bool(exchange and "error" in exchange)
+    failed = (any(failures(result) for result in results)
+              or any(extra and "error" in extra for extra in (exchange, fmi3)))
     return 1 if failed else 0
 
 

@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
-"""settle's fmpy worker: runs one FMI 2.0 FMU for the harness, co-simulation
+"""settle's fmpy worker: runs one FMU for the harness: FMI 2.0 co-simulation
 or model exchange (integrated by `Exchange`, the native backend's integrator
-operation for operation).
+operation for operation), or FMI 3.0 co-simulation.
 
 The Rust harness starts it as `python -u harness/python/fmpy_worker.py` with
 stdin and stdout as pipes (stderr goes to a log file) and drives it in
@@ -15,8 +15,8 @@ Frames in both directions: a u32 little-endian payload length, then the payload.
 Worker → harness, sent once right after start: `R` + UTF-8 JSON `{"python": "3.11.7", "fmpy": "0.3.32"}` (ready). If `import fmpy` fails it sends `E` + a message saying fmpy is not installed in <sys.executable> and how to fix it, then exits 1.
 
 Harness → worker:
-- `I` (init) + UTF-8 JSON: `{"fmu": "/abs/path/x.fmu", "instance": "settle", "start_time_s": 0.0, "real": [[vr, value], ...], "integer": [[vr, value], ...], "boolean": [[vr, true], ...], "string": [[vr, "s"], ...], "inputs": [vr, ...], "outputs": [vr, ...], "integer_outputs": [vr, ...], "boolean_outputs": [vr, ...], "string_outputs": [vr, ...]}` — parameters/start values by type, then the value references of the Real inputs and of the Real, Integer (Enumeration included), Boolean and String outputs that each step exchanges, in order (the three last lists may be absent: none). The worker: reads the model description (fmpy.read_model_description), extracts the FMU to a temporary folder (fmpy.extract), constructs fmpy.fmi2.FMU2Slave, instantiate(), setupExperiment(startTime=start_time_s), enterInitializationMode(), sets the start values/parameters with setReal/setInteger/setBoolean/setString, exitInitializationMode(), then gets the outputs. Reply: `V` + n_out f64 (the outputs at the start time) and the strings, or `E` + message.
-- `S` (step) + f64 t, f64 h, then n_in f64 input values. The worker sets the inputs, calls doStep(t, h) (a model-exchange FMU: integrates it from t to t + h), gets the outputs. Reply `V` + n_out f64 (the Real outputs, then the Integer ones, then the Boolean ones as 1.0 or 0.0, each list in its order), then per String output a u32 byte length and its UTF-8 bytes, or `E` + a message that names the failing call (e.g. `fmi2DoStep at t = 0.25 s returned fmi2Error`) plus any FMU log messages captured since the last step. When doStep returns fmi2Discard and fmi2GetBooleanStatus(fmi2Terminated) says the FMU ended the simulation, the reply is `T` + u8 0 + f64 t_last (fmi2GetRealStatus(fmi2LastSuccessfulTime)) + n_out f64 and the strings (the outputs at t_last); a discard without termination is an `E` that says so. A model-exchange FMU that asks to terminate (terminateSimulation) replies `T` + u8 1 + f64 t (the time it asked at) + the outputs there.
+- `I` (init) + UTF-8 JSON: `{"fmu": "/abs/path/x.fmu", "instance": "settle", "start_time_s": 0.0, "start": [["Real", vr, value], ...], "inputs": [vr, ...], "input_values": n_in, "outputs": [["Real", [vr, ...], n_values], ...], "string_outputs": [vr, ...]}` — parameters/start values, each with its variable's type (the element name: Real, Integer, Boolean, String, Enumeration in FMI 2.0; Float64, Float32, Int8 … UInt64, Boolean, String, Enumeration in FMI 3.0); the value references of the float inputs (FMI 2.0 Real, FMI 3.0 Float64, scalar or array) and how many values they hold; the numeric outputs in groups of one type, each with its value references and how many values they hold; the String outputs (scalars). The worker: reads the model description (fmpy.read_model_description), extracts the FMU to a temporary folder (fmpy.extract), constructs fmpy.fmi2.FMU2Slave (FMU2Model for model exchange, fmpy.fmi3.FMU3Slave for FMI 3.0), instantiate(), setupExperiment(startTime=start_time_s) (FMI 2.0), enterInitializationMode(), sets the start values/parameters with the setter of each type, exitInitializationMode(), then gets the outputs. Reply: `V` + n_out f64 (the outputs at the start time) and the strings, or `E` + message.
+- `S` (step) + f64 t, f64 h, then n_in f64 input values. The worker sets the inputs, calls doStep(t, h) (a model-exchange FMU: integrates it from t to t + h), gets the outputs. Reply `V` + n_out f64 (the output groups in order, each value as a float, a Boolean as 1.0 or 0.0), then per String output a u32 byte length and its UTF-8 bytes, or `E` + a message that names the failing call (e.g. `fmi2DoStep at t = 0.25 s returned fmi2Error`) plus any FMU log messages captured since the last step. When doStep returns fmi2Discard and fmi2GetBooleanStatus(fmi2Terminated) says the FMU ended the simulation, the reply is `T` + u8 0 + f64 t_last (fmi2GetRealStatus(fmi2LastSuccessfulTime)) + n_out f64 and the strings (the outputs at t_last); a discard without termination is an `E` that says so. A model-exchange FMU that asks to terminate (terminateSimulation), or an FMI 3.0 FMU whose fmi3DoStep sets terminateSimulation (with fmi3OK, fmi3Warning or fmi3Discard), replies `T` + u8 1 + f64 t (the time it asked at; FMI 3.0: lastSuccessfulTime) + the outputs there.
 - `Q` (quit): terminate() and freeInstance() if instantiated, remove the extracted folder, reply `O` (empty body), exit 0. On EOF on stdin: same cleanup, exit 0.
 After an `E` the worker stays alive and answers further frames (the harness will send `Q`).
 
@@ -72,15 +72,17 @@ LENGTH = struct.Struct("<I")
 HEADER_AT = 3  # frames are placed so that the body starts at byte 8 (aligned)
 BODY_AT = HEADER_AT + HEADER.size
 READ_AHEAD = 4096  # bytes read beyond the frame: a small frame takes one read
-STATUS_NAMES = ["fmi2OK", "fmi2Warning", "fmi2Discard", "fmi2Error", "fmi2Fatal", "fmi2Pending"]
+STATUS_NAMES = ["OK", "Warning", "Discard", "Error", "Fatal", "Pending"]
 FMI2_DISCARD = 2
 FMI2_ERROR = 3
 FMI2_FATAL = 4
 REQUIREMENTS = Path(__file__).resolve().parent / "requirements.txt"
 
 
-def status_name(status: int) -> str:
-    return STATUS_NAMES[status] if 0 <= status < len(STATUS_NAMES) else f"status {status}"
+def status_name(status: int, function: str = "fmi2") -> str:
+    """The status as the standard of `function` (fmi2…, fmi3…) spells it."""
+    prefix = function[:4]
+    return prefix + STATUS_NAMES[status] if 0 <= status < len(STATUS_NAMES) else f"status {status}"
 
 
 class ProtocolError(Exception):
@@ -329,7 +331,7 @@ class FmuCallError(Exception):
     """An FMI call that returned a status above fmi2Warning."""
 
     def __init__(self, function: str, status: int, where: str = "", then: str = ""):
-        super().__init__(f"{function}{where} returned {status_name(status)}{then}")
+        super().__init__(f"{function}{where} returned {status_name(status, function)}{then}")
 
 
 class Plant:
@@ -366,10 +368,15 @@ class Plant:
         return callbacks
 
     def _log_message(self, _env, instance, status, category, message):
-        text = f"[{status_name(status)}] {_text(instance)}"
-        if category:
-            text += f" ({_text(category)})"
-        text += f": {_text(message)}"
+        """FMI 2.0's logger (its message formatted by fmpy's proxy)."""
+        self._keep_log(f"[{status_name(status)}] {_text(instance)}", category, message)
+
+    def _log_message3(self, _env, status, category, message):
+        """FMI 3.0's logger: no instance name, the message formatted."""
+        self._keep_log(f"[{status_name(status, 'fmi3')}]", category, message)
+
+    def _keep_log(self, head: str, category, message) -> None:
+        text = head + (f" ({_text(category)})" if category else "") + f": {_text(message)}"
         self.log.append(text)
         sys.stderr.write(f"fmu log: {text}\n")
 
@@ -393,47 +400,76 @@ class Plant:
             raise ProtocolError("init: this worker has loaded its FMU already (one init per worker)")
         fmpy = self._fmpy
         md = fmpy.read_model_description(request["fmu"])
-        if md.coSimulation is None and md.modelExchange is None:
-            raise ProtocolError(f"init: {request['fmu']} has no FMI 2.0 interface")
-        of_type = {
-            "inputs": ("Real",), "outputs": ("Real",),
-            "integer_outputs": ("Integer", "Enumeration"), "boolean_outputs": ("Boolean",),
-            "string_outputs": ("String",),
-        }
-        for kind, types in of_type.items():
-            known = {v.valueReference for v in md.modelVariables if v.type in types}
-            for vr in request.get(kind, []):
-                if vr not in known:
-                    raise ProtocolError(
-                        f"init: {kind}: no {' or '.join(types)} variable has valueReference {vr}")
-
+        self.fmi3 = md.fmiVersion.startswith("3.")
+        if md.coSimulation is None and (self.fmi3 or md.modelExchange is None):
+            raise ProtocolError(f"init: {request['fmu']} has no interface settle runs "
+                                "(FMI 2.0 co-simulation or model exchange, FMI 3.0 co-simulation)")
+        self._check_references(md, request)
         self.unzip_dir = fmpy.extract(request["fmu"])
-        interface, kind = ((md.coSimulation, fmpy.fmi2.FMU2Slave) if md.coSimulation is not None
-                           else (md.modelExchange, fmpy.fmi2.FMU2Model))
-        self.fmu = kind(
-            guid=md.guid, unzipDirectory=self.unzip_dir,
-            modelIdentifier=interface.modelIdentifier,
-            instanceName=request.get("instance", "settle"))
-        self._call(self.fmu.instantiate, callbacks=self._callbacks, loggingOn=True)
-        self._call(self.fmu.setupExperiment, startTime=float(request.get("start_time_s", 0.0)))
-        self._call(self.fmu.enterInitializationMode)
-        for kind, setter in (("real", self.fmu.setReal), ("integer", self.fmu.setInteger),
-                             ("boolean", self.fmu.setBoolean), ("string", self.fmu.setString)):
-            pairs = request.get(kind, [])
-            if pairs:
-                self._call(setter, [vr for vr, _ in pairs], [value for _, value in pairs])
+        start_time = float(request.get("start_time_s", 0.0))
+        instance = request.get("instance", "settle")
+        if self.fmi3:
+            import fmpy.fmi3
+            self.fmu = fmpy.fmi3.FMU3Slave(
+                guid=md.guid, unzipDirectory=self.unzip_dir,
+                modelIdentifier=md.coSimulation.modelIdentifier, instanceName=instance)
+            self._call(self.fmu.instantiate, loggingOn=True, logMessage=self._log_message3)
+        else:
+            interface, kind = ((md.coSimulation, fmpy.fmi2.FMU2Slave) if md.coSimulation is not None
+                               else (md.modelExchange, fmpy.fmi2.FMU2Model))
+            self.fmu = kind(guid=md.guid, unzipDirectory=self.unzip_dir,
+                            modelIdentifier=interface.modelIdentifier, instanceName=instance)
+            self._call(self.fmu.instantiate, callbacks=self._callbacks, loggingOn=True)
+            self._call(self.fmu.setupExperiment, startTime=start_time)
+        if self.fmi3:
+            self._call(self.fmu.enterInitializationMode, startTime=start_time)
+        else:
+            self._call(self.fmu.enterInitializationMode)
+        for kind, vr, value in request.get("start", []):
+            self._call(getattr(self.fmu, self._setter(kind)), [vr], [value])
         self._call(self.fmu.exitInitializationMode)
         if md.coSimulation is None:
             self.exchange = Exchange(self.fmu, len(md.derivatives), md.numberOfEventIndicators)
-            if self._call(self.exchange.initialize, float(request.get("start_time_s", 0.0))):
+            if self._call(self.exchange.initialize, start_time):
                 raise ProtocolError("init: the model asked to terminate in its initial "
                                     "event iteration")
-        self._prepare_step(request["inputs"], request["outputs"],
-                           request.get("integer_outputs", []), request.get("boolean_outputs", []),
-                           request.get("string_outputs", []))
+        self._prepare_step(request["inputs"], request.get("input_values", len(request["inputs"])),
+                           request["outputs"], request.get("string_outputs", []))
         self._call(self._get_outputs)
         self.step_body_len = 8 * (2 + self.n_in)
         self._send_values()
+
+    def _check_references(self, md, request: dict) -> None:
+        """Every value reference of the request is a variable of its type."""
+        known = {(v.type, v.valueReference) for v in md.modelVariables}
+        float_type = "Float64" if self.fmi3 else "Real"
+        wanted = ([(float_type, vr, "inputs") for vr in request["inputs"]]
+                  + [(kind, vr, "outputs") for kind, vrs, _ in request["outputs"] for vr in vrs]
+                  + [("String", vr, "string_outputs") for vr in request.get("string_outputs", [])]
+                  + [(kind, vr, "start") for kind, vr, _ in request.get("start", [])])
+        for kind, vr, field in wanted:
+            if (kind, vr) not in known:
+                raise ProtocolError(f"init: {field}: no {kind} variable has valueReference {vr}")
+
+    def _setter(self, kind: str) -> str:
+        """The name of fmpy's setter of variables of type `kind`."""
+        if self.fmi3:
+            return "setInt64" if kind == "Enumeration" else "set" + kind
+        return {"Real": "setReal", "Integer": "setInteger", "Enumeration": "setInteger",
+                "Boolean": "setBoolean", "String": "setString"}[kind]
+
+    def _getter(self, kind: str):
+        """fmpy's low-level getter of variables of type `kind` and the ctypes
+        type of their values."""
+        if self.fmi3:
+            import fmpy.fmi3
+            name = "Int64" if kind == "Enumeration" else kind
+            return getattr(self.fmu, "fmi3Get" + name), getattr(fmpy.fmi3, "fmi3" + name)
+        from fmpy.fmi2 import fmi2Boolean, fmi2Integer, fmi2Real
+        return {"Real": (self.fmu.fmi2GetReal, fmi2Real),
+                "Integer": (self.fmu.fmi2GetInteger, fmi2Integer),
+                "Enumeration": (self.fmu.fmi2GetInteger, fmi2Integer),
+                "Boolean": (self.fmu.fmi2GetBoolean, fmi2Boolean)}[kind]
 
     def _call(self, function, *args, **kwargs):
         """Call an fmpy function, turning fmpy's FMICallException into an
@@ -444,66 +480,91 @@ class Plant:
             self.worst_status = max(self.worst_status, e.status)
             raise FmuCallError(e.function, e.status) from e
 
-    def _prepare_step(self, inputs: list, outputs: list, integers: list, booleans: list,
-                      strings: list) -> None:
+    def _prepare_step(self, inputs: list, input_values: int, groups: list, strings: list) -> None:
         """The step's ctypes arrays: t, h and the inputs view the request
-        buffer, the Real outputs view a preallocated reply frame, the
-        Integer and Boolean ones have arrays of their own and are copied
-        into the frame after them, the String ones have theirs."""
-        from fmpy.fmi2 import fmi2Boolean, fmi2Integer, fmi2Real, fmi2String, fmi2ValueReference
+        buffer; the float outputs (Real, Float64) view a preallocated reply
+        frame, the other groups have arrays of their own, copied into the
+        frame after each get; the String outputs have theirs."""
+        from ctypes import c_double
+        from fmpy.fmi2 import fmi2String, fmi2ValueReference
 
         buffer = self._channel.buffer
-        self.n_in, self.n_real = len(inputs), len(outputs)
-        self.n_out = self.n_real + len(integers) + len(booleans)
-        self.typed_outputs = [
-            (self.fmu.fmi2GetInteger, (fmi2ValueReference * len(vrs))(*vrs), len(vrs),
-             (fmi2Integer * len(vrs))())
-            for vrs in (integers,) if vrs
-        ] + [
-            (self.fmu.fmi2GetBoolean, (fmi2ValueReference * len(vrs))(*vrs), len(vrs),
-             (fmi2Boolean * len(vrs))())
-            for vrs in (booleans,) if vrs
-        ]
-        self.string_outputs = None
-        if strings:
-            self.string_outputs = ((fmi2ValueReference * len(strings))(*strings), len(strings),
-                                   (fmi2String * len(strings))())
+        self.n_in = input_values
+        self.n_out = sum(n for _, _, n in groups)
         if BODY_AT + 8 * (2 + self.n_in) > len(buffer):
             raise ProtocolError(f"init: a step frame with {self.n_in} inputs does not fit "
                                 f"the {len(buffer)}-byte frame buffer")
-        self.time_and_step = (fmi2Real * 2).from_buffer(buffer, BODY_AT)
-        self.in_values = (fmi2Real * self.n_in).from_buffer(buffer, BODY_AT + 16)
-        self.in_vrs = (fmi2ValueReference * self.n_in)(*inputs)
-        self.out_vrs = (fmi2ValueReference * self.n_real)(*outputs)
         self.reply = bytearray(BODY_AT + 8 * self.n_out)
         HEADER.pack_into(self.reply, HEADER_AT, 1 + 8 * self.n_out, ord("V"))
-        self.out_values = (fmi2Real * self.n_out).from_buffer(self.reply, BODY_AT)
+        self.out_values = (c_double * self.n_out).from_buffer(self.reply, BODY_AT)
         self.reply_frame = memoryview(self.reply)[HEADER_AT:]
+        component = self.fmu.component
+        # Each group: its getter and arguments, its values, and where they
+        # are copied into the frame (None: got straight into it).
+        self.reads = []
+        at = 0
+        for kind, vrs, n in groups:
+            get, ctype = self._getter(kind)
+            vr_array = (fmi2ValueReference * len(vrs))(*vrs)
+            if ctype is c_double:
+                values, copy_at = (c_double * n).from_buffer(self.reply, BODY_AT + 8 * at), None
+            else:
+                values, copy_at = (ctype * n)(), at
+            count = (n,) if self.fmi3 else ()
+            self.reads.append((get, (component, vr_array, len(vrs), values) + count, values, copy_at))
+            at += n
+        self.string_outputs = None
+        if strings:
+            get = self.fmu.fmi3GetString if self.fmi3 else self.fmu.fmi2GetString
+            values = (fmi2String * len(strings))()
+            count = (len(strings),) if self.fmi3 else ()
+            self.string_outputs = (get, (component, (fmi2ValueReference * len(strings))(*strings),
+                                         len(strings), values) + count, strings, values)
+        self.time_and_step = (c_double * 2).from_buffer(buffer, BODY_AT)
+        in_values = (c_double * self.n_in).from_buffer(buffer, BODY_AT + 16)
+        in_vrs = (fmi2ValueReference * len(inputs))(*inputs)
+        if self.fmi3:
+            self._prepare_fmi3_step(component, in_vrs, in_values)
+        else:
+            self.set_inputs = (self.fmu.fmi2SetReal, (component, in_vrs, len(inputs), in_values))
+
+    def _prepare_fmi3_step(self, component, in_vrs, in_values) -> None:
+        """fmi3SetFloat64's arguments (None without inputs) and fmi3DoStep's
+        flags, which the step reads back."""
+        from fmpy.fmi3 import fmi3Boolean, fmi3Float64
+
+        self.set_inputs = None
+        if len(in_vrs):
+            self.set_inputs = (self.fmu.fmi3SetFloat64,
+                               (component, in_vrs, len(in_vrs), in_values, self.n_in))
+        self.event, self.terminate, self.early = fmi3Boolean(), fmi3Boolean(), fmi3Boolean()
+        self.last_time = fmi3Float64()
+        self.step_flags = (True, ctypes.byref(self.event), ctypes.byref(self.terminate),
+                           ctypes.byref(self.early), ctypes.byref(self.last_time))
 
     def _get_outputs(self) -> None:
-        """Get the outputs into the reply frame: the Real ones straight in,
-        the Integer and Boolean ones through their arrays, as floats."""
-        fmu, out = self.fmu, self.out_values
-        fmu.fmi2GetReal(fmu.component, self.out_vrs, self.n_real, out)
-        k = self.n_real
-        for get, vrs, n, values in self.typed_outputs:
-            get(fmu.component, vrs, n, values)
-            for value in values:
-                out[k] = value
-                k += 1
+        """Get the outputs into the reply frame, group by group."""
+        out = self.out_values
+        for get, args, values, at in self.reads:
+            get(*args)
+            if at is not None:
+                for value in values:
+                    out[at] = value
+                    at += 1
         if self.string_outputs is not None:
-            vrs, n, values = self.string_outputs
-            fmu.fmi2GetString(fmu.component, vrs, n, values)
+            get, args, _, _ = self.string_outputs
+            get(*args)
 
     def _strings(self) -> bytes:
         """The String outputs got last, each a u32 byte length and its bytes."""
         if self.string_outputs is None:
             return b""
-        vrs, _, values = self.string_outputs
+        get, _, vrs, values = self.string_outputs
         parts = []
         for vr, value in zip(vrs, values):
             if value is None:
-                raise ProtocolError(f"fmi2GetString gave no string for value reference {vr}")
+                function = "fmi3GetString" if self.fmi3 else "fmi2GetString"
+                raise ProtocolError(f"{function} gave no string for value reference {vr}")
             parts.append(struct.pack("<I", len(value)) + value)
         return b"".join(parts)
 
@@ -521,11 +582,15 @@ class Plant:
         """Handle an `S` frame (its body is in the channel's buffer)."""
         if body_length != self.step_body_len:
             raise ProtocolError(self._step_problem(body_length))
+        if self.fmi3:
+            self._step3()
+            return
         fmu = self.fmu
         component = fmu.component
         t = self.time_and_step[0]
         try:
-            fmu.fmi2SetReal(component, self.in_vrs, self.n_in, self.in_values)
+            set_inputs, args = self.set_inputs
+            set_inputs(*args)
             if self.exchange is None:
                 fmu.fmi2DoStep(component, t, self.time_and_step[1], 1)
             else:
@@ -544,6 +609,50 @@ class Plant:
             if e.function == "fmi2DoStep" and e.status == FMI2_DISCARD:
                 self._ended(t)
                 return
+            raise self.failure from e
+        self._send_values()
+
+    def _step3(self) -> None:
+        """An FMI 3.0 step: set the inputs, fmi3DoStep, and reply `V`, or
+        `T` when the FMU set terminateSimulation (with fmi3OK, fmi3Warning
+        or fmi3Discard), or `E`."""
+        fmu = self.fmu
+        t, h = self.time_and_step[0], self.time_and_step[1]
+        self.terminate.value = self.early.value = False
+        self.last_time.value = t + h
+        try:
+            if self.set_inputs is not None:
+                set_inputs, args = self.set_inputs
+                set_inputs(*args)
+            status = 0
+            try:
+                fmu.fmi3DoStep(fmu.component, t, h, *self.step_flags)
+            except self._fmpy.fmi1.FMICallException as e:
+                if e.function != "fmi3DoStep" or e.status != FMI2_DISCARD:
+                    raise
+                status = e.status
+            if self.terminate.value:
+                self.worst_status = max(self.worst_status, status)
+                self.step_body_len = None  # the FMU ended the simulation
+                self._get_outputs()
+                send(b"T", struct.pack("<Bd", 1, self.last_time.value) + bytes(self.out_values)
+                     + self._strings())
+                return
+            if status == FMI2_DISCARD or self.early.value:
+                self.worst_status = max(self.worst_status, status)
+                self.step_body_len = None  # FMI allows no plain next step
+                self.failure = FmuCallError(
+                    "fmi3DoStep", status, f" at t = {t:.12g} s",
+                    " without terminateSimulation: the step was not taken, and settle does "
+                    "not retry it" if status else
+                    f" with earlyReturn at t = {self.last_time.value:.12g} s, which settle "
+                    "did not allow (earlyReturnAllowed = false)")
+                raise self.failure
+            self._get_outputs()
+        except self._fmpy.fmi1.FMICallException as e:
+            self.worst_status = max(self.worst_status, e.status)
+            self.step_body_len = None  # FMI allows no further steps
+            self.failure = FmuCallError(e.function, e.status, f" at t = {t:.12g} s")
             raise self.failure from e
         self._send_values()
 

@@ -1,5 +1,6 @@
-//! FMI 2.0 FMUs as plants (co-simulation, and model exchange integrated by
-//! settle), and settle's plants as FMUs.
+//! FMUs as plants — FMI 2.0 co-simulation, FMI 2.0 model exchange
+//! integrated by settle, FMI 3.0 co-simulation — and settle's plants as
+//! FMUs.
 //!
 //! - [`description`]: `modelDescription.xml`, read with limits;
 //! - [`archive`]: the zip, unpacked with path checks;
@@ -35,6 +36,7 @@ pub use mapping::fit;
 pub use plant::FmuPlant;
 
 use crate::scenario::FmuBackend;
+use description::VariableType;
 
 /// Why an FMU cannot be used.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -107,17 +109,43 @@ pub enum FmuError {
     },
 }
 
-/// A parameter or start value, typed as its variable.
+/// A parameter or start value, as the scenario gave it once checked
+/// against its variable's type ([`Start`]).
 #[derive(Debug, Clone, PartialEq)]
 pub enum Value {
-    /// `fmi2Real`.
+    /// A float (FMI 2.0 Real, FMI 3.0 Float64 and Float32).
     Real(f64),
-    /// `fmi2Integer` (and enumerations).
-    Integer(i32),
-    /// `fmi2Boolean`.
+    /// An integer within its variable's range (Integer, Enumeration,
+    /// FMI 3.0's Int* and UInt*).
+    Integer(i64),
+    /// A Boolean.
     Boolean(bool),
-    /// `fmi2String`.
+    /// A String.
     String(String),
+}
+
+/// A value set in initialization mode: the variable, its type (which
+/// picks the function that sets it) and the value.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Start {
+    /// The variable's value reference.
+    pub value_reference: u32,
+    /// The variable's type.
+    pub kind: VariableType,
+    /// The value.
+    pub value: Value,
+}
+
+/// Variables of one type, got together by that type's function.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Group {
+    /// Their type.
+    pub kind: VariableType,
+    /// Their value references, in order.
+    pub value_references: Vec<u32>,
+    /// How many values they hold together (more than value references
+    /// where some are FMI 3.0 arrays).
+    pub values: usize,
 }
 
 /// What a backend needs to start an FMU.
@@ -129,28 +157,25 @@ pub struct Setup {
     pub instance: String,
     /// The experiment's start time (s).
     pub start_time_s: f64,
-    /// Parameters and start values by value reference, set in
-    /// initialization mode.
-    pub values: Vec<(u32, Value)>,
-    /// The Real inputs set before every step, in order.
+    /// Parameters and start values, set in initialization mode.
+    pub values: Vec<Start>,
+    /// The float inputs (FMI 2.0 Real, FMI 3.0 Float64, scalar or array)
+    /// set before every step, in order.
     pub inputs: Vec<u32>,
+    /// How many values the inputs hold (more than `inputs` where some are
+    /// FMI 3.0 arrays).
+    pub input_values: usize,
     /// The outputs got after every step.
     pub outputs: Outputs,
 }
 
-/// The outputs got after every step, by the function that gets them. A
-/// backend writes their values in this order, each as an f64: the Real
-/// ones, then the Integer ones (Enumerations included), then the Boolean
-/// ones (1 or 0).
+/// The outputs got after every step, a group per type. A backend writes
+/// their values in this order, each as an f64 (a Boolean as 1 or 0).
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct Outputs {
-    /// Got with `fmi2GetReal`.
-    pub real: Vec<u32>,
-    /// Got with `fmi2GetInteger`.
-    pub integer: Vec<u32>,
-    /// Got with `fmi2GetBoolean`.
-    pub boolean: Vec<u32>,
-    /// Got with `fmi2GetString`, kept as text beside the numbers
+    /// The numeric outputs, each group got by one call.
+    pub numbers: Vec<Group>,
+    /// The String outputs (scalars), kept as text beside the numbers
     /// ([`Backend::strings`]).
     pub string: Vec<u32>,
 }
@@ -158,7 +183,7 @@ pub struct Outputs {
 impl Outputs {
     /// How many numbers a step gets (the strings apart).
     pub fn len(&self) -> usize {
-        self.real.len() + self.integer.len() + self.boolean.len()
+        self.numbers.iter().map(|g| g.values).sum()
     }
 
     /// Whether a step gets no numbers.
@@ -237,10 +262,7 @@ pub fn start(
     step_timeout: Duration,
 ) -> Result<(Box<dyn Backend>, Vec<f64>), String> {
     match backend {
-        FmuBackend::Native => {
-            let (native, initial) = native::Native::start(setup).map_err(|e| e.to_string())?;
-            Ok((Box::new(native), initial))
-        }
+        FmuBackend::Native => native::start(setup).map_err(|e| e.to_string()),
         FmuBackend::Fmpy => {
             archive::check(&setup.fmu).map_err(|e| e.to_string())?;
             let python = match python {

@@ -9,7 +9,7 @@
 //! - [`runner`]: one scenario end to end;
 //! - [`gate`]: baselines, the regression gate, run comparison, sweeps;
 //! - [`report`]: SVG plots and an HTML page of a run or a sweep;
-//! - [`fmu`]: FMI 2.0 FMUs as plants (fmpy or native), and plants as FMUs;
+//! - [`fmu`]: FMI 2.0 and 3.0 FMUs as plants (fmpy or native), and plants as FMUs;
 //! - [`pyenv`]: the project-local Python environment for Python tools;
 //! - [`table`]: the plain-text tables and numbers the reports print.
 //!

@@ -7,7 +7,7 @@
 //!   its parameters, its joint count, its rigid model and its builder;
 //! - [`located`]: reading a section chosen by its `kind` with every error
 //!   located; [`diagnostic`]: such errors, with file, line, column and field;
-//! - [`fmi2`]: the FMI 2.0 C interface; [`export`]: how settle lays out the
+//! - [`fmi2`] and [`fmi3`]: the FMI 2.0 and 3.0 C interfaces; [`export`]: how settle lays out the
 //!   FMUs it exports (value references, resources).
 //!
 //! Arrows go one way: `settle-plant → models`.
@@ -16,6 +16,7 @@
 pub mod diagnostic;
 pub mod export;
 pub mod fmi2;
+pub mod fmi3;
 pub mod located;
 pub mod plant;
 

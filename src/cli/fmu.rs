@@ -6,7 +6,8 @@ use std::path::PathBuf;
 use std::time::{Duration, Instant};
 
 use super::{CommandOutcome, Exit, Refusal, resolve_scenario};
-use harness::fmu::{self, Outputs, Setup, Value, archive, export};
+use harness::fmu::description::{FmiVersion, VariableType};
+use harness::fmu::{self, Group, Outputs, Setup, archive, export};
 use harness::scenario::FmuBackend;
 
 /// Arguments of `scenario fmu`.
@@ -45,11 +46,11 @@ struct BenchArgs {
     /// Who runs it.
     #[arg(long, value_enum)]
     backend: Backend,
-    /// A Real input, held at VALUE (0 if not given): NAME or NAME=VALUE;
+    /// A Real (FMI 3.0: Float64) input, held at VALUE (0 if not given): NAME or NAME=VALUE;
     /// repeatable, none for an FMU without inputs.
     #[arg(long)]
     input: Vec<String>,
-    /// The Real outputs got after every step, comma-separated.
+    /// The Real (FMI 3.0: Float64) outputs got after every step, comma-separated.
     #[arg(long, value_delimiter = ',', required = true)]
     output: Vec<String>,
     /// Steps to time.
@@ -117,15 +118,24 @@ fn bench(args: &BenchArgs) -> Result<(), String> {
         .iter()
         .map(|n| reference(n))
         .collect::<Result<Vec<_>, _>>()?;
+    let float = match description.version {
+        FmiVersion::Fmi2 => VariableType::Real,
+        FmiVersion::Fmi3 => VariableType::Float64,
+    };
     let setup = Setup {
         fmu: args.fmu.clone(),
         instance: "settle-bench".into(),
         start_time_s: 0.0,
-        values: Vec::<(u32, Value)>::new(),
+        values: Vec::new(),
+        input_values: inputs.len(),
         inputs,
         outputs: Outputs {
-            real: outputs,
-            ..Outputs::default()
+            numbers: vec![Group {
+                kind: float,
+                values: outputs.len(),
+                value_references: outputs,
+            }],
+            string: Vec::new(),
         },
     };
     let backend = match args.backend {

@@ -787,6 +787,132 @@ fn integer_and_boolean_outputs_are_ports_like_real_ones_on_both_backends() {
     assert_bit_for_bit(&w.path().join("native.mcap"), &w.path().join("fmpy.mcap"));
 }
 
+/// The FMI 3.0 C FMU SpringDamper3 released at rest from x0 = 0.1 m on
+/// `backend`, open loop, with a variable of each of its types mapped and
+/// the parameters of `start` (`name = value, …`).
+fn spring_damper3_free(fmu: &Path, backend: &str, start: &str) -> String {
+    let typed = r#"outputs = { x = ["x"], v = ["v"], state = ["state"], crossings = ["crossings"], steps = ["steps"], moving_right = ["moving_right"], sign = ["sign"] }
+events = ["direction"]"#;
+    free_response(fmu, backend)
+        .replace(r#"outputs = { x = ["x"], v = ["v"] }"#, typed)
+        .replace(
+            "start = { x0_m = 0.1 }",
+            &format!("start = {{ x0_m = 0.1, {start} }}"),
+        )
+}
+
+#[test]
+fn an_fmi3_fmu_runs_on_both_backends_with_every_type_mapped_and_ends_itself_as_fmpy_says() {
+    if crate::skip(crate::Needs::Python) {
+        return;
+    }
+    // SpringDamper3 takes `substeps` Euler steps per communication step
+    // and ends the simulation itself at `end_time_s` (terminateSimulation).
+    // Every typed output must say at each tick what the recorded x and v
+    // say: the Float32 array `state` is (x, v) rounded to f32, the UInt16
+    // `crossings` counts the sign changes of x, the Int64 `steps` the
+    // steps, the Boolean `moving_right` is v > 0, the Enumeration `sign` the
+    // sign of v; the String `direction` starts with the String parameter
+    // `label`. The Int8 `substeps` and the String `label` are set from
+    // `start`.
+    use foxglove::Decode;
+    let w = Workdir::new();
+    let fmu = c_fmu(&w, "SpringDamper3");
+    let start = r#"damping_ns_per_m = 2.0, substeps = 2, label = "m1", end_time_s = 2.5005"#;
+    for backend in ["native", "fmpy"] {
+        w.write(
+            &format!("{backend}.toml"),
+            &spring_damper3_free(&fmu, backend, start),
+        );
+        let file = w.path().join(format!("{backend}.mcap"));
+        let out = run(
+            &w,
+            &format!("{backend}.toml"),
+            &format!("{backend}.mcap"),
+            0,
+        );
+        let report: serde_json::Value = serde_json::from_str(out.trim()).unwrap();
+        assert_eq!(report["outcome"], "completed", "{report:#}");
+        let ended = &report["ended_by_plant"];
+        // It ends inside the step after the tick at 2.5 s, the run's last.
+        assert_eq!(ended["t_s"], 2.5, "{report:#}");
+        let reason = ended["reason"].as_str().unwrap();
+        assert!(
+            reason.contains("terminateSimulation") && reason.contains("t = 2.5005 s"),
+            "{reason}"
+        );
+        let ticks = states(&file);
+        assert_eq!(ticks.len(), 2501, "ticks 0 to 2.5 s");
+        let mut changes = 0.0;
+        for (j, tick) in ticks.iter().enumerate() {
+            let (x, v) = (tick["x"][0], tick["v"][0]);
+            if j > 0 && (ticks[j - 1]["x"][0] < 0.0) != (x < 0.0) {
+                changes += 1.0;
+            }
+            let rounded = [f64::from(x as f32), f64::from(v as f32)];
+            assert_eq!(tick["state"], rounded, "tick {j}: {tick:?}");
+            assert_eq!(tick["crossings"][0], changes, "tick {j}: {tick:?}");
+            assert_eq!(tick["steps"][0], j as f64, "tick {j}: {tick:?}");
+            assert_eq!(tick["moving_right"][0], f64::from(u8::from(v > 0.0)));
+            assert_eq!(tick["sign"][0], v.signum() * f64::from(u8::from(v != 0.0)));
+        }
+        // The free response x ∝ e^{−t} cos(ω_d t − φ), tan φ = 1/ω_d,
+        // crosses zero at t_k = (π/2 + kπ + φ)/ω_d: 8 times by 2.5 s.
+        let omega_d = 99f64.sqrt();
+        let zero = |k: f64| {
+            (std::f64::consts::FRAC_PI_2 + k * std::f64::consts::PI + (1.0 / omega_d).atan())
+                / omega_d
+        };
+        assert!(zero(7.0) < 2.5 && zero(8.0) > 2.5);
+        assert_eq!(changes, 8.0);
+        let said: Vec<String> = crate::payloads(&file)["/events"]
+            .iter()
+            .map(|(_, data)| foxglove::messages::Log::decode(&data[..]).unwrap().message)
+            .filter(|message| message.starts_with("plant: "))
+            .collect();
+        assert_eq!(said[0], r#"plant: direction = "m1 at rest""#, "{said:?}");
+        assert_eq!(said[1], r#"plant: direction = "m1 left""#, "{said:?}");
+    }
+    assert_bit_for_bit(&w.path().join("native.mcap"), &w.path().join("fmpy.mcap"));
+    // fmpy's simulate_fmu of the same FMU gives the same x at every step,
+    // and one sample more, at the end of the step that ended it.
+    let result = fmpy_simulates(
+        &fmu,
+        3000,
+        1e-3,
+        &[
+            "--start",
+            "x0_m=0.1",
+            "--start",
+            "damping_ns_per_m=2",
+            "--start",
+            "substeps=2",
+            "--start",
+            "end_time_s=2.5005",
+        ],
+        "x",
+    );
+    let theirs = numbers(&result["x"]);
+    let ours: Vec<f64> = states(&w.path().join("native.mcap"))
+        .iter()
+        .map(|s| s["x"][0])
+        .collect();
+    assert_eq!(theirs.len(), 2502);
+    // simulate_fmu steps by the differences of the times k·h it computes,
+    // which are h only to within rounding, and the FMU's Euler steps take
+    // them as given: its x agrees to rounding, not to the bit.
+    let worst = ours
+        .iter()
+        .zip(&theirs)
+        .map(|(a, b)| (a - b).abs())
+        .fold(0.0, f64::max);
+    assert!(
+        worst < 1e-12,
+        "largest difference from simulate_fmu {worst:e} m"
+    );
+    assert_eq!(result["time"].as_array().unwrap().last().unwrap(), 2.501);
+}
+
 /// The analytic bouncing ball dropped from `h0` at rest (g, restitution
 /// e), as the C FMU models it: a bounce slower than [`REST_SPEED`] leaves
 /// it resting on the floor. The bounce times in `[0, until]`, the speed

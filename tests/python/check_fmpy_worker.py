@@ -163,9 +163,9 @@ class SpringDamperFmu:
     def request(self, **parameters) -> dict:
         """An init request: force in, x and v out, Real parameters by name."""
         return {"fmu": str(self.path), "instance": "settle", "start_time_s": 0.0,
-                "real": [[self.vr[name], value] for name, value in parameters.items()],
-                "integer": [], "boolean": [], "string": [],
-                "inputs": [self.vr["force"]], "outputs": [self.vr["x"], self.vr["v"]]}
+                "start": [["Real", self.vr[name], value] for name, value in parameters.items()],
+                "inputs": [self.vr["force"]], "input_values": 1,
+                "outputs": [["Real", [self.vr["x"], self.vr["v"]], 2]]}
 
 
 # --- checks ---------------------------------------------------------------------
@@ -217,7 +217,7 @@ def check_protocol_errors(fmu, start):
     w.send(b"S", struct.pack("<3d", 0.0, 0.01, 1.0))
     assert "no initialized FMU" in w.error_reply()
     bad = fmu.request()
-    bad["outputs"] = [99]
+    bad["outputs"] = [["Real", [99], 1]]
     w.send(b"I", json.dumps(bad).encode())
     assert "no Real variable has valueReference 99" in w.error_reply()
     w.send(b"I", json.dumps({**fmu.request(), "fmu": "/nonexistent/x.fmu"}).encode())

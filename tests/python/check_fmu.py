@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""Independent check of an FMI 2.0 FMU with fmpy.
+"""Independent check of an FMI 2.0 or FMI 3.0 FMU with fmpy.
 
 Usage:
     python check_fmu.py FMU --steps N --step S [--input NAME=VALUE ...] [--start NAME=VALUE ...]
@@ -15,18 +15,20 @@ Usage:
    at its constant VALUE (`input=` a structured array with "time" and the
    input names; inputs not named keep their start values), each `--start`
    parameter set to its VALUE (`start_values=`; `true`/`false` for a
-   Boolean), recording the named outputs. A model-exchange FMU (one without
+   Boolean, an integer for an integer, any other text for a String),
+   recording the named outputs. A model-exchange FMU (one without
    a co-simulation interface) is simulated with fmpy's default solver,
    CVode (to relative tolerance R if given, else fmpy's default), whose
    results also hold the instants of its events. An FMU that ends the simulation
-   itself (fmi2Discard, then fmi2Terminated) ends the lists at its last
-   successful time, as simulate_fmu records it.
+   itself (fmi2Discard, then fmi2Terminated; FMI 3.0's terminateSimulation)
+   ends the lists there, as simulate_fmu records it (for FMI 3.0 at the end
+   of the communication step that ended it).
 
 Prints one JSON object to stdout:
     {"time": [t0, ..., tN], "NAME": [...], ...}
 with N + 1 samples per list (the start time included; fewer if the FMU
-ended the simulation, more for the events of a model-exchange FMU). A value that is not
-finite is null.
+ended the simulation, more for the events of a model-exchange FMU); a
+sample of an FMI 3.0 array is a list. A value that is not finite is null.
 
 Names are the FMU's variable names, e.g. `tau[0]` or `q[0]`. Exit status: 0
 on success, 1 for validation problems or a failed simulation, 2 for bad
@@ -51,14 +53,15 @@ import shutil  # noqa: E402
 
 
 def parse_args(argv):
-    parser = argparse.ArgumentParser(description="Validate and simulate an FMI 2.0 CS FMU with fmpy.")
+    parser = argparse.ArgumentParser(description="Validate and simulate an FMU with fmpy.")
     parser.add_argument("fmu", help="the .fmu file")
     parser.add_argument("--steps", type=int, required=True, help="number of communication steps N")
     parser.add_argument("--step", type=float, required=True, help="communication step S [s]")
     parser.add_argument("--input", action="append", default=[], metavar="NAME=VALUE",
                         help="hold input NAME at VALUE (repeatable)")
     parser.add_argument("--start", action="append", default=[], metavar="NAME=VALUE",
-                        help="set parameter NAME to VALUE, a number or true/false (repeatable)")
+                        help="set parameter NAME to VALUE, a number, true/false or a string "
+                             "(repeatable)")
     parser.add_argument("--relative-tolerance", type=float, default=None, metavar="R",
                         help="the solver's relative tolerance (model exchange)")
     parser.add_argument("--outputs", required=True, metavar="NAME[,NAME...]",
@@ -90,10 +93,12 @@ def parse_start(parser, item: str):
         parser.error(f"--start {item!r}: expected NAME=VALUE")
     if value in ("true", "false"):
         return name, value == "true"
-    try:
-        return name, float(value)
-    except ValueError:
-        parser.error(f"--start {item!r}: expected a number, true or false")
+    for number in (int, float):
+        try:
+            return name, number(value)
+        except ValueError:
+            pass
+    return name, value
 
 
 def constant_input(inputs, stop_time: float):
@@ -141,7 +146,10 @@ def unknown_names(fmu: str, inputs, outputs):
     return problems
 
 
-def finite_or_none(value: float):
+def finite_or_none(value):
+    """A sample as JSON: a float (None if not finite), or a list of them."""
+    if getattr(value, "shape", ()) != ():
+        return [finite_or_none(v) for v in value]
     value = float(value)
     return value if math.isfinite(value) else None
 

@@ -31,9 +31,6 @@ const LIMITS: Limits = Limits {
     entries: MAX_ENTRIES,
     unpacked_bytes: MAX_UNPACKED_BYTES,
 };
-/// The binaries folder of this platform (FMI 2.0 §2.3).
-pub const PLATFORM: &str = "linux64";
-
 /// The bytes a `file:` URI's path percent-encodes: all but the unreserved
 /// characters of RFC 3986 and the path separator.
 const URI_PATH: &percent_encoding::AsciiSet = &percent_encoding::NON_ALPHANUMERIC
@@ -57,10 +54,12 @@ impl Unpacked {
         self.dir.path()
     }
 
-    /// `binaries/linux64/<modelIdentifier>.so`, or why there is none.
+    /// `binaries/<platform>/<modelIdentifier>.so` (`linux64` in FMI 2.0,
+    /// `x86_64-linux` in FMI 3.0), or why there is none.
     pub fn binary(&self, fmu: &Path) -> Result<PathBuf, FmuError> {
         let name = format!("{}.so", self.description.model_identifier);
-        let path = self.root().join("binaries").join(PLATFORM).join(&name);
+        let platform = self.description.version.platform();
+        let path = self.root().join("binaries").join(platform).join(&name);
         if path.is_file() {
             return Ok(path);
         }
@@ -72,7 +71,7 @@ impl Unpacked {
             .unwrap_or_default();
         Err(FmuError::MissingBinary {
             file: fmu.to_path_buf(),
-            expected: format!("binaries/{PLATFORM}/{name}"),
+            expected: format!("binaries/{platform}/{name}"),
             platforms,
         })
     }
@@ -83,6 +82,14 @@ impl Unpacked {
     /// `%`, a space or non-ASCII bytes reaches the FMU as it is.
     pub fn resources_uri(&self) -> String {
         folder_uri(&self.root().join("resources"))
+    }
+
+    /// The `resources` folder as the path `fmi3Instantiate*` takes: a
+    /// plain file-system path ending in the separator (FMI 3.0 §2.3.1).
+    pub fn resources_path(&self) -> PathBuf {
+        let mut path = self.root().join("resources").into_os_string();
+        path.push("/");
+        PathBuf::from(path)
     }
 }
 
@@ -132,20 +139,25 @@ fn description_in(
     })
 }
 
-/// Checks, without unpacking, that the FMU at `fmu` has the binary this
-/// platform loads, `binaries/linux64/<model_identifier>.so`; the error
-/// lists the platforms it has binaries for.
+/// Checks, without unpacking, that the FMU at `fmu`, described by
+/// `description`, has the binary this platform loads,
+/// `binaries/<platform>/<modelIdentifier>.so`; the error lists the
+/// platforms it has binaries for.
 ///
 /// # Errors
 ///
 /// [`FmuError::MissingBinary`], or when the file is not a zip.
-pub fn check_binary(fmu: &Path, model_identifier: &str) -> Result<(), FmuError> {
+pub fn check_binary(fmu: &Path, description: &ModelDescription) -> Result<(), FmuError> {
     let zip = open(fmu)?;
     let names: Vec<String> = zip
         .file_names()
         .filter_map(|name| name.ok().map(|n| n.into_owned()))
         .collect();
-    let expected = format!("binaries/{PLATFORM}/{model_identifier}.so");
+    let expected = format!(
+        "binaries/{}/{}.so",
+        description.version.platform(),
+        description.model_identifier
+    );
     if names.contains(&expected) {
         return Ok(());
     }
@@ -402,7 +414,10 @@ mod tests {
                 ("binaries/win64/helper.dll", b"MZ"),
             ],
         );
-        let err = check_binary(&elsewhere, "m").unwrap_err().to_string();
+        let description = read_description(&elsewhere).unwrap();
+        let err = check_binary(&elsewhere, &description)
+            .unwrap_err()
+            .to_string();
         assert!(
             err.ends_with(
                 "binaries/linux64/m.so is missing (the FMU has binaries for: darwin64, win64)"
@@ -410,8 +425,24 @@ mod tests {
             "{err}"
         );
         let here = fmu_with(dir.path(), &[("binaries/linux64/m.so", b"ELF")]);
-        assert!(check_binary(&here, "m").is_ok());
-        assert!(check_binary(&here, "other").is_err());
+        assert!(check_binary(&here, &description).is_ok());
+        let other = ModelDescription {
+            model_identifier: "other".into(),
+            ..description.clone()
+        };
+        assert!(check_binary(&here, &other).is_err());
+        // FMI 3.0 names the platform by its tuple.
+        let fmi3 = ModelDescription {
+            version: crate::fmu::description::FmiVersion::Fmi3,
+            ..description
+        };
+        let err = check_binary(&here, &fmi3).unwrap_err().to_string();
+        assert!(
+            err.ends_with(
+                "binaries/x86_64-linux/m.so is missing (the FMU has binaries for: linux64)"
+            ),
+            "{err}"
+        );
     }
 
     #[test]

@@ -1,14 +1,17 @@
 //! A scenario's mapping of ports to FMU variables, checked against the
-//! FMU's model description: every name exists, inputs are Real inputs,
-//! outputs are Real, Integer, Enumeration or Boolean outputs (or locals),
-//! events are String outputs (or locals), start values fit their
-//! variable's type. A name
-//! that does not exist is reported with the closest names there are.
+//! FMU's model description: every name exists, inputs are float inputs
+//! (FMI 2.0 Real, FMI 3.0 Float64), outputs are numeric outputs (or
+//! locals) of any type, events are scalar String outputs (or locals),
+//! start values fit their scalar variable's type and range. A name that
+//! does not exist is reported with the closest names there are. An FMI 3.0
+//! array variable maps to as many elements of its port as it holds.
 
-use super::description::{Causality, ModelDescription, ScalarVariable, Variability, VariableType};
+use super::description::{
+    Causality, FmiVersion, ModelDescription, Variability, Variable, VariableType,
+};
 use std::path::Path;
 
-use super::{Value, archive};
+use super::{Start, Value, archive};
 use crate::scenario::{FmuBackend, FmuPlantSpec, Problem, StartValue};
 
 /// A port and the value references of its elements, with their unit.
@@ -18,10 +21,19 @@ pub struct PortMap {
     pub port: String,
     /// One value reference per element.
     pub value_references: Vec<u32>,
-    /// The type of each element's variable.
+    /// The type of each variable.
     pub types: Vec<VariableType>,
+    /// How many values each variable holds (1 but for FMI 3.0 arrays).
+    pub sizes: Vec<usize>,
     /// The unit of the first variable (empty if none).
     pub unit: String,
+}
+
+impl PortMap {
+    /// How many elements the port has: the values of its variables.
+    pub fn size(&self) -> usize {
+        self.sizes.iter().sum()
+    }
 }
 
 /// A checked mapping.
@@ -34,8 +46,8 @@ pub struct Mapping {
     /// The String variables whose changes are logged, name and value
     /// reference, in the spec's order.
     pub events: Vec<(String, u32)>,
-    /// Start values by value reference.
-    pub values: Vec<(u32, Value)>,
+    /// Start values.
+    pub values: Vec<Start>,
 }
 
 /// The mapping of `spec` on the FMU at `fmu` (the file `spec` names, or
@@ -56,15 +68,18 @@ pub fn fit(spec: &FmuPlantSpec, fmu: &Path) -> Result<Mapping, Vec<Problem>> {
         vec![problem(
             field,
             e.to_string(),
-            "an FMI 2.0 FMU (co-simulation or model exchange)",
+            "an FMI 2.0 FMU (co-simulation or model exchange) or an FMI 3.0 co-simulation FMU",
         )]
     })?;
     let mut problems = Vec::new();
-    if let Err(e) = archive::check_binary(fmu, &description.model_identifier) {
+    if let Err(e) = archive::check_binary(fmu, &description) {
         problems.push(problem(
             field,
             e.to_string(),
-            "an FMU with a binary for this platform (binaries/linux64/)",
+            format!(
+                "an FMU with a binary for this platform (binaries/{}/)",
+                description.version.platform()
+            ),
         ));
     }
     if spec.python.is_some() && spec.backend == FmuBackend::Native {
@@ -129,6 +144,7 @@ pub fn map(spec: &FmuPlantSpec, description: &ModelDescription) -> Result<Mappin
                     port: port.clone(),
                     value_references: vars.iter().map(|v| v.value_reference).collect(),
                     types: vars.iter().map(|v| v.kind).collect(),
+                    sizes: vars.iter().map(|v| v.size()).collect(),
                     unit: vars
                         .first()
                         .and_then(|v| v.unit.clone())
@@ -137,22 +153,24 @@ pub fn map(spec: &FmuPlantSpec, description: &ModelDescription) -> Result<Mappin
             })
             .collect::<Vec<_>>()
     };
-    let inputs = ports(
-        "inputs",
-        &spec.inputs,
-        &[Causality::Input],
-        &[VariableType::Real],
-    );
+    let (floats, numbers): (&[VariableType], &[VariableType]) = match description.version {
+        FmiVersion::Fmi2 => (
+            &[VariableType::Real],
+            &[
+                VariableType::Real,
+                VariableType::Integer,
+                VariableType::Enumeration,
+                VariableType::Boolean,
+            ],
+        ),
+        FmiVersion::Fmi3 => (&[VariableType::Float64], &VariableType::FMI3_NUMBERS),
+    };
+    let inputs = ports("inputs", &spec.inputs, &[Causality::Input], floats);
     let outputs = ports(
         "outputs",
         &spec.outputs,
         &[Causality::Output, Causality::Local],
-        &[
-            VariableType::Real,
-            VariableType::Integer,
-            VariableType::Enumeration,
-            VariableType::Boolean,
-        ],
+        numbers,
     );
     let events = spec
         .events
@@ -168,7 +186,17 @@ pub fn map(spec: &FmuPlantSpec, description: &ModelDescription) -> Result<Mappin
                 &[VariableType::String],
                 &mut problems,
             );
-            found.map(|v| (name.clone(), v.value_reference))
+            let scalar = found.filter(|v| {
+                v.size() == 1 || {
+                    problems.push(problem(
+                        &path,
+                        format!("\"{name}\" is an array of {} strings", v.size()),
+                        "a scalar String output or local",
+                    ));
+                    false
+                }
+            });
+            scalar.map(|v| (name.clone(), v.value_reference))
         })
         .collect();
     let values = spec
@@ -197,7 +225,7 @@ fn lookup<'a>(
     want: &[Causality],
     types: &[VariableType],
     problems: &mut Vec<Problem>,
-) -> Option<&'a ScalarVariable> {
+) -> Option<&'a Variable> {
     let or = |mut words: Vec<String>| {
         let last = words.pop().unwrap_or_default();
         match words.is_empty() {
@@ -236,50 +264,73 @@ fn start_value(
     name: &str,
     value: &StartValue,
     problems: &mut Vec<Problem>,
-) -> Option<(u32, Value)> {
+) -> Option<Start> {
     let path = format!("plant.start.{name}");
-    let settable = "a parameter, an input or a variable with a start value, not a constant";
+    let settable = "a scalar parameter, input or variable with a start value, not a constant";
     let Some(var) = description.variable(name) else {
         problems.push(unknown(description, name, &path, settable));
         return None;
     };
     let can_set = var.variability != Variability::Constant
+        && var.size() == 1
         && (matches!(var.causality, Causality::Parameter | Causality::Input)
             || var.start.is_some());
     if !can_set {
-        problems.push(problem(
-            &path,
-            format!(
-                "\"{name}\" is a {} {:?} variable",
-                var.causality, var.variability
-            ),
-            settable,
-        ));
+        let what = match var.size() {
+            1 => format!("a {} {:?} variable", var.causality, var.variability),
+            n => format!("an array of {n} values"),
+        };
+        problems.push(problem(&path, format!("\"{name}\" is {what}"), settable));
         return None;
     }
-    let typed = match (var.kind, value) {
-        (VariableType::Real, StartValue::Real(x)) => Some(Value::Real(*x)),
-        (VariableType::Real, StartValue::Integer(i)) => Some(Value::Real(*i as f64)),
-        (VariableType::Integer | VariableType::Enumeration, StartValue::Integer(i)) => {
-            i32::try_from(*i).ok().map(Value::Integer)
-        }
-        (VariableType::Boolean, StartValue::Boolean(b)) => Some(Value::Boolean(*b)),
-        (VariableType::String, StartValue::String(s)) => Some(Value::String(s.clone())),
-        _ => None,
-    };
+    let typed = typed(var.kind, value);
     if typed.is_none() {
         problems.push(problem(
             &path,
             format!("{value:?} does not fit \"{name}\", a {} variable", var.kind),
-            match var.kind {
-                VariableType::Real => "a number",
-                VariableType::Integer | VariableType::Enumeration => "a 32-bit integer",
-                VariableType::Boolean => "true or false",
-                VariableType::String => "a string",
-            },
+            allowed_value(var.kind),
         ));
     }
-    typed.map(|v| (var.value_reference, v))
+    typed.map(|value| Start {
+        value_reference: var.value_reference,
+        kind: var.kind,
+        value,
+    })
+}
+
+/// `value` as a value of type `kind`, if it is one (an integer within the
+/// type's range).
+fn typed(kind: VariableType, value: &StartValue) -> Option<Value> {
+    use VariableType as T;
+    match (kind, value) {
+        (T::Real | T::Float64 | T::Float32, StartValue::Real(x)) => Some(Value::Real(*x)),
+        (T::Real | T::Float64 | T::Float32, StartValue::Integer(i)) => Some(Value::Real(*i as f64)),
+        (_, StartValue::Integer(i)) => {
+            let (low, high) = kind.integer_range()?;
+            (low..=high)
+                .contains(&i128::from(*i))
+                .then_some(Value::Integer(*i))
+        }
+        (T::Boolean, StartValue::Boolean(b)) => Some(Value::Boolean(*b)),
+        (T::String, StartValue::String(s)) => Some(Value::String(s.clone())),
+        _ => None,
+    }
+}
+
+/// What a start value of type `kind` may be.
+fn allowed_value(kind: VariableType) -> String {
+    use VariableType as T;
+    match kind {
+        T::Real | T::Float64 | T::Float32 => "a number".into(),
+        T::Integer | T::Enumeration => "a 32-bit integer".into(),
+        T::Boolean => "true or false".into(),
+        T::String => "a string".into(),
+        T::Binary | T::Clock => format!("nothing: settle sets no {kind} variable"),
+        _ => match kind.integer_range() {
+            Some((low, high)) => format!("an integer from {low} to {high}"),
+            None => format!("a {kind} value"),
+        },
+    }
 }
 
 /// A problem for a name the FMU does not have, with its closest names.
@@ -370,7 +421,12 @@ mod tests {
                 .collect::<Vec<_>>(),
             [("q", 1), ("qd", 2)]
         );
-        assert_eq!(m.values, [(3, Value::Real(2.0)), (4, Value::Integer(4))]);
+        let values: Vec<_> = m
+            .values
+            .iter()
+            .map(|s| (s.value_reference, s.value.clone()))
+            .collect();
+        assert_eq!(values, [(3, Value::Real(2.0)), (4, Value::Integer(4))]);
     }
 
     #[test]
@@ -389,6 +445,52 @@ mod tests {
             map(&s, &description()).unwrap().events,
             [("phase".to_string(), 0)]
         );
+    }
+
+    #[test]
+    fn fmi3_maps_arrays_to_their_size_and_holds_integers_to_their_type() {
+        let description = ModelDescription::parse(
+            r#"<fmiModelDescription fmiVersion="3.0" modelName="m" instantiationToken="t">
+  <CoSimulation modelIdentifier="m"/>
+  <ModelVariables>
+    <Float64 name="u" valueReference="1" causality="input" start="0"/>
+    <Float32 name="w" valueReference="2" causality="input" start="0"/>
+    <Float32 name="y" valueReference="3" causality="output"><Dimension start="3"/></Float32>
+    <UInt8 name="n" valueReference="4" causality="parameter" variability="fixed" start="1"/>
+    <Int16 name="grid" valueReference="5" causality="parameter" variability="fixed" start="0 0"><Dimension start="2"/></Int16>
+  </ModelVariables>
+</fmiModelDescription>"#,
+        )
+        .unwrap();
+        let s = spec(
+            &[("tau", &["u"])],
+            &[("q", &["y"])],
+            &[("n", StartValue::Integer(255))],
+        );
+        let m = map(&s, &description).unwrap();
+        assert_eq!(
+            (m.outputs[0].size(), m.outputs[0].types[0]),
+            (3, VariableType::Float32)
+        );
+        assert_eq!(m.values[0].kind, VariableType::UInt8);
+        let s = spec(
+            &[("tau", &["w"])],
+            &[("q", &["y"])],
+            &[
+                ("n", StartValue::Integer(256)),
+                ("grid", StartValue::Integer(1)),
+            ],
+        );
+        let problems = map(&s, &description).unwrap_err();
+        let at = |path: &str| problems.iter().find(|p| p.path == path).unwrap();
+        assert_eq!(at("plant.inputs.tau").allowed, "a Float64 input");
+        assert_eq!(at("plant.start.n").allowed, "an integer from 0 to 255");
+        assert!(
+            at("plant.start.grid")
+                .message
+                .contains("an array of 2 values")
+        );
+        assert_eq!(problems.len(), 3, "{problems:?}");
     }
 
     #[test]

@@ -1,6 +1,7 @@
-//! The native backend: an FMI 2.0 binary loaded into this process and
-//! called directly: a co-simulation FMU stepped by `fmi2DoStep`, a
-//! model-exchange one integrated by settle ([`exchange`]).
+//! The native backend: the FMU's binary loaded into this process and
+//! called directly: an FMI 2.0 co-simulation FMU stepped by `fmi2DoStep`,
+//! a model-exchange one integrated by settle ([`exchange`]), an FMI 3.0
+//! co-simulation FMU stepped by `fmi3DoStep` ([`fmi3`]).
 //!
 //! The binary is untrusted in what it returns, not in what it does: it runs
 //! in the harness's process, so a crash of the FMU's code is a crash of the
@@ -18,9 +19,10 @@ use std::sync::Mutex;
 use libloading::Library;
 
 mod exchange;
+mod fmi3;
 
 use super::archive::{Unpacked, unpack};
-use super::description::Interface;
+use super::description::{FmiVersion, Interface, VariableType};
 use super::fmi2::*;
 use super::{Backend, FmuError, Outputs, Setup, Stepped, Termination, Value};
 use exchange::Exchange;
@@ -30,6 +32,14 @@ use exchange::Exchange;
 struct LogSink(Mutex<Vec<String>>);
 
 impl LogSink {
+    /// Keeps one message.
+    fn push(&self, message: String) {
+        self.0
+            .lock()
+            .unwrap_or_else(std::sync::PoisonError::into_inner)
+            .push(message);
+    }
+
     /// Takes the messages, joined for an error text.
     fn drain(&self) -> String {
         let mut messages = self
@@ -99,22 +109,50 @@ enum Stepper {
 }
 
 /// Checks the statuses of an instance's calls: remembers the worst, and
-/// ends an error with what the FMU logged.
-pub struct Checker<'a> {
-    log: &'a LogSink,
-    worst: &'a Cell<fmi2Status>,
+/// ends an error with what the FMU logged. FMI 2.0 and 3.0 number their
+/// statuses alike (OK, Warning, Discard, Error, Fatal); only the names
+/// differ.
+pub struct Checker {
+    /// Boxed: the FMU holds its address for the logger.
+    log: Box<LogSink>,
+    worst: Cell<fmi2Status>,
+    name: fn(fmi2Status) -> &'static str,
 }
 
-impl Checker<'_> {
-    /// Fails unless `status` is `fmi2OK` or `fmi2Warning`.
+impl Checker {
+    /// A checker that names statuses by `name`, none seen yet.
+    fn new(name: fn(fmi2Status) -> &'static str) -> Self {
+        Checker {
+            log: Box::default(),
+            worst: Cell::new(FMI2_OK),
+            name,
+        }
+    }
+
+    /// The log's address, the data the FMU's logger is handed back.
+    fn sink(&self) -> *mut c_void {
+        std::ptr::from_ref::<LogSink>(&self.log).cast_mut().cast()
+    }
+
+    /// The worst status seen.
+    fn worst(&self) -> fmi2Status {
+        self.worst.get()
+    }
+
+    /// Remembers `status` without failing on it.
+    fn note(&self, status: fmi2Status) {
+        self.worst.set(self.worst.get().max(status));
+    }
+
+    /// Fails unless `status` is OK or Warning.
     fn check(&self, function: &str, t_s: f64, status: fmi2Status) -> Result<(), String> {
         if status == FMI2_OK || status == FMI2_WARNING {
             return Ok(());
         }
-        self.worst.set(self.worst.get().max(status));
+        self.note(status);
         Err(format!(
             "{function} at t = {t_s} s returned {}{}",
-            status_name(status),
+            (self.name)(status),
             self.logged()
         ))
     }
@@ -144,16 +182,14 @@ pub struct Native {
     string_pointers: Vec<fmi2String>,
     /// The String outputs got last, copied out of the FMU.
     strings: Vec<String>,
-    /// The worst status a call returned: after `fmi2Error` the instance
-    /// may only be freed (no `fmi2Terminate`), after `fmi2Fatal` not even
-    /// that (FMI 2.0 §2.1.3).
-    worst: Cell<fmi2Status>,
+    /// The statuses the calls returned (the worst decides what `Drop`
+    /// may still call) and what the FMU logged.
+    checker: Checker,
     // Dropped after the instance is freed (see `Drop`): the callbacks and
     // log the FMU may still point at, the library (unloaded in `Drop`),
     // the unpacked folder.
     _callbacks: Box<fmi2CallbackFunctions>,
     _environment: Box<LogEnvironment>,
-    log: Box<LogSink>,
     library: ManuallyDrop<Library>,
     _unpacked: Unpacked,
 }
@@ -163,20 +199,35 @@ pub struct Native {
 // `&mut self` only.
 unsafe impl Send for Native {}
 
-impl Native {
-    /// Unpacks, loads, instantiates and initializes the FMU of `setup`,
-    /// returning the instance and its outputs at the start time.
-    ///
-    /// # Errors
-    ///
-    /// When the FMU cannot be unpacked, needs a Python host (PythonFMU),
-    /// has no binary for this platform, lacks a function, or a call during
-    /// instantiation and initialization fails.
-    pub fn start(setup: &Setup) -> Result<(Self, Vec<f64>), FmuError> {
-        let unpacked = unpack(&setup.fmu)?;
-        if let Some(refusal) = refuses(&unpacked.description, &setup.fmu) {
-            return Err(refusal);
+/// Unpacks the FMU of `setup` and starts it on the host of its FMI
+/// version, returning the instance and its outputs at the start time.
+///
+/// # Errors
+///
+/// When the FMU cannot be unpacked, needs a Python host (PythonFMU), has
+/// no binary for this platform, lacks a function, or a call during
+/// instantiation and initialization fails.
+pub fn start(setup: &Setup) -> Result<(Box<dyn Backend>, Vec<f64>), FmuError> {
+    let unpacked = unpack(&setup.fmu)?;
+    if let Some(refusal) = refuses(&unpacked.description, &setup.fmu) {
+        return Err(refusal);
+    }
+    match unpacked.description.version {
+        FmiVersion::Fmi2 => {
+            let (native, initial) = Native::start(setup, unpacked)?;
+            Ok((Box::new(native), initial))
         }
+        FmiVersion::Fmi3 => {
+            let (native, initial) = fmi3::Native3::start(setup, unpacked)?;
+            Ok((Box::new(native), initial))
+        }
+    }
+}
+
+impl Native {
+    /// Loads, instantiates and initializes the unpacked FMI 2.0 FMU of
+    /// `setup`, returning the instance and its outputs at the start time.
+    fn start(setup: &Setup, unpacked: Unpacked) -> Result<(Self, Vec<f64>), FmuError> {
         let binary = unpacked.binary(&setup.fmu)?;
         let load_error = |reason: String| FmuError::Load {
             file: setup.fmu.clone(),
@@ -187,10 +238,10 @@ impl Native {
         let library = unsafe { Library::new(&binary) }
             .map_err(|e| load_error(format!("cannot load {}: {e}", binary.display())))?;
         let api = Api::load(&library).map_err(load_error)?;
-        let log = Box::<LogSink>::default();
+        let checker = Checker::new(status_name);
         let environment = Box::new(LogEnvironment {
             sink: log_message,
-            data: std::ptr::from_ref::<LogSink>(&log).cast_mut().cast(),
+            data: checker.sink(),
         });
         let callbacks = Box::new(fmi2CallbackFunctions {
             logger: Some(settle_fmi2_logger),
@@ -228,7 +279,7 @@ impl Native {
                 file: setup.fmu.clone(),
                 reason: format!(
                     "fmi2Instantiate returned NULL; the FMU logged: {}",
-                    log.drain()
+                    checker.log.drain()
                 ),
             });
         }
@@ -255,14 +306,19 @@ impl Native {
             inputs: setup.inputs.clone(),
             outputs: setup.outputs.clone(),
             integers: Vec::with_capacity(
-                setup.outputs.integer.len().max(setup.outputs.boolean.len()),
+                setup
+                    .outputs
+                    .numbers
+                    .iter()
+                    .map(|g| g.values)
+                    .max()
+                    .unwrap_or(0),
             ),
             string_pointers: vec![std::ptr::null(); setup.outputs.string.len()],
             strings: vec![String::new(); setup.outputs.string.len()],
-            worst: Cell::new(FMI2_OK),
+            checker,
             _callbacks: callbacks,
             _environment: environment,
-            log,
             library: ManuallyDrop::new(library),
             _unpacked: unpacked,
         };
@@ -288,23 +344,19 @@ impl Native {
         self.check("fmi2EnterInitializationMode", t0, unsafe {
             (api.enter_initialization_mode)(c)
         })?;
-        for (vr, value) in &setup.values {
-            let status = self.set(*vr, value)?;
-            self.check(value.setter(), t0, status)?;
+        for start in &setup.values {
+            let status = self.set(start.value_reference, &start.value)?;
+            self.check(start.value.setter(), t0, status)?;
         }
         self.check("fmi2ExitInitializationMode", t0, unsafe {
             (api.exit_initialization_mode)(c)
         })?;
-        if let Stepper::ModelExchange(exchange) = &mut self.stepper {
-            let checker = Checker {
-                log: &self.log,
-                worst: &self.worst,
-            };
-            if exchange.initialize(&checker, t0)? {
-                return Err(format!(
-                    "the model asked to terminate in its initial event iteration at t = {t0} s"
-                ));
-            }
+        if let Stepper::ModelExchange(exchange) = &mut self.stepper
+            && exchange.initialize(&self.checker, t0)?
+        {
+            return Err(format!(
+                "the model asked to terminate in its initial event iteration at t = {t0} s"
+            ));
         }
         self.get_outputs(t0, outputs)
     }
@@ -316,7 +368,12 @@ impl Native {
         Ok(unsafe {
             match value {
                 Value::Real(x) => (api.set_real)(c, &vr, 1, x),
-                Value::Integer(i) => (api.set_integer)(c, &vr, 1, i),
+                Value::Integer(i) => {
+                    // The mapping held FMI 2.0's integers to 32 bits.
+                    let i = fmi2Integer::try_from(*i)
+                        .map_err(|_| format!("{i} does not fit an fmi2Integer"))?;
+                    (api.set_integer)(c, &vr, 1, &i)
+                }
                 Value::Boolean(b) => (api.set_boolean)(c, &vr, 1, &fmi2Boolean::from(*b)),
                 Value::String(s) => {
                     let s = CString::new(s.as_str()).map_err(|_| format!("{s:?} has a NUL"))?;
@@ -326,47 +383,42 @@ impl Native {
         })
     }
 
-    /// The outputs at `t_s`, in [`Outputs`]' order.
+    /// The outputs at `t_s`, in [`Outputs`]' order: the Real ones
+    /// straight in, the Integer, Enumeration and Boolean ones through
+    /// `self.integers`.
     fn get_outputs(&mut self, t_s: f64, outputs: &mut [f64]) -> Result<(), String> {
-        let Outputs {
-            real,
-            integer,
-            boolean,
-            string: _,
-        } = &self.outputs;
-        let (reals, rest) = outputs.split_at_mut(real.len());
-        let (integers, booleans) = rest.split_at_mut(integer.len());
-        // SAFETY: `reals` has as many elements as value references.
-        let status = unsafe {
-            (self.api.get_real)(
-                self.component,
-                real.as_ptr(),
-                real.len(),
-                reals.as_mut_ptr(),
-            )
-        };
-        self.check("fmi2GetReal", t_s, status)?;
-        for (function, get, vrs, out) in [
-            ("fmi2GetInteger", self.api.get_integer, integer, integers),
-            ("fmi2GetBoolean", self.api.get_boolean, boolean, booleans),
-        ] {
-            if vrs.is_empty() {
-                continue;
-            }
-            self.integers.resize(vrs.len(), 0);
-            // SAFETY: the buffer has as many elements as value references.
-            let status = unsafe {
-                get(
-                    self.component,
-                    vrs.as_ptr(),
-                    vrs.len(),
-                    self.integers.as_mut_ptr(),
-                )
+        let mut rest = outputs;
+        for group in &self.outputs.numbers {
+            let (out, after) = rest.split_at_mut(group.values);
+            rest = after;
+            let vrs = &group.value_references;
+            let (function, status) = if group.kind == VariableType::Real {
+                // SAFETY: `out` has as many elements as value references.
+                let status = unsafe {
+                    (self.api.get_real)(self.component, vrs.as_ptr(), vrs.len(), out.as_mut_ptr())
+                };
+                ("fmi2GetReal", status)
+            } else {
+                let (function, get) = match group.kind {
+                    VariableType::Boolean => ("fmi2GetBoolean", self.api.get_boolean),
+                    _ => ("fmi2GetInteger", self.api.get_integer),
+                };
+                self.integers.resize(vrs.len(), 0);
+                // SAFETY: the buffer has as many elements as value references.
+                let status = unsafe {
+                    get(
+                        self.component,
+                        vrs.as_ptr(),
+                        vrs.len(),
+                        self.integers.as_mut_ptr(),
+                    )
+                };
+                for (x, i) in out.iter_mut().zip(&self.integers) {
+                    *x = f64::from(*i);
+                }
+                (function, status)
             };
             self.check(function, t_s, status)?;
-            for (x, i) in out.iter_mut().zip(&self.integers) {
-                *x = f64::from(*i);
-            }
         }
         self.get_strings(t_s)
     }
@@ -388,44 +440,18 @@ impl Native {
             )
         };
         self.check("fmi2GetString", t_s, status)?;
-        for (k, (&pointer, kept)) in self
-            .string_pointers
-            .iter()
-            .zip(&mut self.strings)
-            .enumerate()
-        {
-            if pointer.is_null() {
-                return Err(format!(
-                    "fmi2GetString at t = {t_s} s gave no string for value reference {}",
-                    vrs[k]
-                ));
-            }
-            // SAFETY: a non-null fmi2String is a NUL-terminated string,
-            // valid until the FMU's next call.
-            let text = unsafe { CStr::from_ptr(pointer) }.to_string_lossy();
-            if *kept != text {
-                *kept = text.into_owned();
-            }
-        }
-        Ok(())
-    }
-
-    /// The checker of this instance's calls.
-    fn checker(&self) -> Checker<'_> {
-        Checker {
-            log: &self.log,
-            worst: &self.worst,
-        }
+        keep_strings(
+            "fmi2GetString",
+            t_s,
+            vrs,
+            &self.string_pointers,
+            &mut self.strings,
+        )
     }
 
     /// Fails unless `status` is `fmi2OK` or `fmi2Warning`.
     fn check(&self, function: &str, t_s: f64, status: fmi2Status) -> Result<(), String> {
-        self.checker().check(function, t_s, status)
-    }
-
-    /// What the FMU logged since last asked, as the end of an error.
-    fn logged(&self) -> String {
-        self.checker().logged()
+        self.checker.check(function, t_s, status)
     }
 
     /// After `fmi2DoStep` from `t_s` returned `fmi2Discard`: if the FMU
@@ -437,7 +463,7 @@ impl Native {
         t_s: f64,
         outputs: &mut [f64],
     ) -> Result<Stepped, String> {
-        self.worst.set(self.worst.get().max(FMI2_DISCARD));
+        self.checker.note(FMI2_DISCARD);
         let discarded = format!("fmi2DoStep at t = {t_s} s returned fmi2Discard");
         let mut terminated = FMI2_FALSE;
         // SAFETY: the instance is live; the value is written through a valid pointer.
@@ -447,14 +473,14 @@ impl Native {
             return Err(format!(
                 "{discarded}, and fmi2GetBooleanStatus(fmi2Terminated) returned {}{}",
                 status_name(status),
-                self.logged()
+                self.checker.logged()
             ));
         }
         if terminated == FMI2_FALSE {
             return Err(format!(
                 "{discarded} without terminating (fmi2GetBooleanStatus(fmi2Terminated) is \
                  false): the step was not taken, and settle does not retry it{}",
-                self.logged()
+                self.checker.logged()
             ));
         }
         let mut last_s = t_s;
@@ -494,11 +520,7 @@ impl Backend for Native {
                 self.check("fmi2DoStep", t_s, status)?;
             }
             Stepper::ModelExchange(exchange) => {
-                let checker = Checker {
-                    log: &self.log,
-                    worst: &self.worst,
-                };
-                if let Some(end_s) = exchange.step(&checker, t_s, h_s)? {
+                if let Some(end_s) = exchange.step(&self.checker, t_s, h_s)? {
                     self.get_outputs(end_s, outputs)?;
                     return Ok(Stepped::Terminated {
                         t_s: end_s,
@@ -518,27 +540,77 @@ impl Backend for Native {
 
 impl Drop for Native {
     fn drop(&mut self) {
-        let worst = self.worst.get();
-        if worst >= FMI2_FATAL {
-            // The FMU forbids any further call: its instance and library
-            // are leaked rather than freed or unloaded under it.
-            return;
-        }
-        // SAFETY: the instance is live and freed exactly once, before the
-        // library is unloaded, which nothing uses afterwards.
+        let (api, c) = (self.api, self.component);
+        // SAFETY: the instance is live; nothing uses the library afterwards.
         unsafe {
-            if worst < FMI2_ERROR {
-                (self.api.terminate)(self.component);
-            }
-            (self.api.free_instance)(self.component);
-            ManuallyDrop::drop(&mut self.library);
+            release(
+                self.checker.worst(),
+                || {
+                    (api.terminate)(c);
+                },
+                || (api.free_instance)(c),
+                &mut self.library,
+            );
         }
     }
 }
 
+/// Ends an instance as far as the worst status it returned allows (FMI 2.0
+/// §2.1.3, FMI 3.0 §2.2.3, which number their statuses alike): terminates
+/// it unless a call returned Error or worse, then frees it and unloads the
+/// library unless a call returned Fatal, after which no call is allowed
+/// and both are leaked rather than freed under the FMU.
+///
+/// # Safety
+///
+/// `terminate` and `free` call a live instance of `library`, which nothing
+/// uses after this.
+unsafe fn release(
+    worst: fmi2Status,
+    terminate: impl FnOnce(),
+    free: impl FnOnce(),
+    library: &mut ManuallyDrop<Library>,
+) {
+    if worst >= FMI2_FATAL {
+        return;
+    }
+    if worst < FMI2_ERROR {
+        terminate();
+    }
+    free();
+    // SAFETY: by the caller, nothing uses the library any more.
+    unsafe { ManuallyDrop::drop(library) };
+}
+
+/// Copies the strings a `Get*String` call (`function`, at `t_s`) gave for
+/// the variables `vrs` at `pointers` into `kept`, each only when it
+/// changed (the FMU's pointers live until its next call).
+fn keep_strings(
+    function: &str,
+    t_s: f64,
+    vrs: &[u32],
+    pointers: &[fmi2String],
+    kept: &mut [String],
+) -> Result<(), String> {
+    for ((&vr, &pointer), kept) in vrs.iter().zip(pointers).zip(kept) {
+        if pointer.is_null() {
+            return Err(format!(
+                "{function} at t = {t_s} s gave no string for value reference {vr}"
+            ));
+        }
+        // SAFETY: a non-null string of the FMU is NUL-terminated, valid
+        // until its next call.
+        let text = unsafe { CStr::from_ptr(pointer) }.to_string_lossy();
+        if *kept != text {
+            *kept = text.into_owned();
+        }
+    }
+    Ok(())
+}
+
 /// Copies function `name` out of the library.
 fn symbol<T: Copy>(library: &Library, name: &str) -> Result<T, String> {
-    // SAFETY: `T` is the function's type in the FMI 2.0 headers.
+    // SAFETY: `T` is the function's type in the FMI headers.
     unsafe { library.get::<T>(name.as_bytes()) }
         .map(|s| *s)
         .map_err(|e| format!("the binary has no function {name}: {e}"))
@@ -601,11 +673,7 @@ unsafe extern "C" fn log_message(
     // is; the strings are NUL-terminated or null.
     let (sink, category, message) =
         unsafe { (&*data.cast::<LogSink>(), text(category), text(message)) };
-    let mut messages = sink
-        .0
-        .lock()
-        .unwrap_or_else(std::sync::PoisonError::into_inner);
-    messages.push(format!("[{}] {category}: {message}", status_name(status)));
+    sink.push(format!("[{}] {category}: {message}", status_name(status)));
 }
 
 /// A C string as text (empty when null).

@@ -19,7 +19,7 @@ use models::port::{Layout, Port};
 
 use super::description::VariableType;
 use super::mapping::{PortMap, fit};
-use super::{Backend, Outputs, Setup, Stepped, export, start};
+use super::{Backend, Group, Outputs, Setup, Stepped, export, start};
 use crate::scenario::{FmuPlantSpec, Problem};
 
 /// The instance name settle gives its FMUs.
@@ -66,6 +66,7 @@ impl FmuPlant {
                 .iter()
                 .flat_map(|m| m.value_references.iter().copied())
                 .collect(),
+            input_values: mapping.inputs.iter().map(PortMap::size).sum(),
             outputs: typed,
         };
         let timeout = Duration::from_secs_f64(spec.step_timeout_s);
@@ -191,48 +192,51 @@ fn not_started(reason: &str) -> PlantError {
 fn layout(maps: &[PortMap], description: &'static str) -> Layout {
     Layout::new(
         maps.iter()
-            .map(|m| {
-                Port::new(
-                    intern(&m.port),
-                    intern(&m.unit),
-                    m.value_references.len(),
-                    description,
-                )
-            })
+            .map(|m| Port::new(intern(&m.port), intern(&m.unit), m.size(), description))
             .collect(),
     )
 }
 
-/// The output variables of `maps` by the function that gets them, and
-/// for each value a backend writes ([`Outputs`]' order) its place in the
-/// ports' order.
+/// The output variables of `maps` in a group per type (FMI 2.0's Real
+/// and Integer, then FMI 3.0's numeric types, which hold the Enumeration
+/// and Boolean of both), and for each value a backend writes ([`Outputs`]'
+/// order) its place in the ports' order.
 fn typed_outputs(maps: &[PortMap]) -> (Outputs, Vec<usize>) {
-    let elements: Vec<(u32, VariableType)> = maps
+    // Each variable with its type, size and first place in the ports.
+    let mut place = 0;
+    let variables: Vec<(u32, VariableType, usize, usize)> = maps
         .iter()
         .flat_map(|m| {
             m.value_references
                 .iter()
-                .copied()
-                .zip(m.types.iter().copied())
+                .zip(&m.types)
+                .zip(&m.sizes)
+                .map(|((vr, kind), size)| (*vr, *kind, *size))
+        })
+        .map(|(vr, kind, size)| {
+            place += size;
+            (vr, kind, size, place - size)
         })
         .collect();
-    let mut order = Vec::with_capacity(elements.len());
-    let mut of = |types: &[VariableType]| -> Vec<u32> {
-        let picked = elements
-            .iter()
-            .enumerate()
-            .filter(|(_, (_, t))| types.contains(t));
-        picked
-            .map(|(k, (vr, _))| {
-                order.push(k);
-                *vr
-            })
-            .collect()
-    };
+    let mut order = Vec::with_capacity(place);
+    let mut numbers = Vec::new();
+    let kinds = [VariableType::Real, VariableType::Integer];
+    for kind in kinds.into_iter().chain(VariableType::FMI3_NUMBERS) {
+        let members: Vec<_> = variables.iter().filter(|v| v.1 == kind).collect();
+        if members.is_empty() {
+            continue;
+        }
+        for (_, _, size, first) in &members {
+            order.extend(*first..first + size);
+        }
+        numbers.push(Group {
+            kind,
+            value_references: members.iter().map(|v| v.0).collect(),
+            values: members.iter().map(|v| v.2).sum(),
+        });
+    }
     let outputs = Outputs {
-        real: of(&[VariableType::Real]),
-        integer: of(&[VariableType::Integer, VariableType::Enumeration]),
-        boolean: of(&[VariableType::Boolean]),
+        numbers,
         string: Vec::new(),
     };
     (outputs, order)

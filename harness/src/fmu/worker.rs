@@ -346,25 +346,33 @@ fn read_values(body: &[u8], out: &mut [f64], strings: &mut [String]) -> Result<(
 
 /// The `I`nit frame's JSON body.
 fn init_message(setup: &Setup) -> serde_json::Value {
-    let of_type = |pick: fn(&Value) -> Option<serde_json::Value>| {
-        setup
-            .values
-            .iter()
-            .filter_map(|(vr, v)| pick(v).map(|v| serde_json::json!([vr, v])))
-            .collect::<Vec<_>>()
-    };
+    let start: Vec<_> = setup
+        .values
+        .iter()
+        .map(|s| {
+            let value = match &s.value {
+                Value::Real(x) => serde_json::json!(x),
+                Value::Integer(i) => serde_json::json!(i),
+                Value::Boolean(b) => serde_json::json!(b),
+                Value::String(text) => serde_json::json!(text),
+            };
+            serde_json::json!([s.kind.name(), s.value_reference, value])
+        })
+        .collect();
+    let outputs: Vec<_> = setup
+        .outputs
+        .numbers
+        .iter()
+        .map(|g| serde_json::json!([g.kind.name(), g.value_references, g.values]))
+        .collect();
     serde_json::json!({
         "fmu": setup.fmu,
         "instance": setup.instance,
         "start_time_s": setup.start_time_s,
-        "real": of_type(|v| if let Value::Real(x) = v { Some((*x).into()) } else { None }),
-        "integer": of_type(|v| if let Value::Integer(i) = v { Some((*i).into()) } else { None }),
-        "boolean": of_type(|v| if let Value::Boolean(b) = v { Some((*b).into()) } else { None }),
-        "string": of_type(|v| if let Value::String(s) = v { Some(s.clone().into()) } else { None }),
+        "start": start,
         "inputs": setup.inputs,
-        "outputs": setup.outputs.real,
-        "integer_outputs": setup.outputs.integer,
-        "boolean_outputs": setup.outputs.boolean,
+        "input_values": setup.input_values,
+        "outputs": outputs,
         "string_outputs": setup.outputs.string,
     })
 }

@@ -133,7 +133,7 @@ impl Exchange {
     /// # Errors
     ///
     /// A call that fails.
-    pub fn initialize(&mut self, checker: &Checker<'_>, t_s: f64) -> Result<bool, String> {
+    pub fn initialize(&mut self, checker: &Checker, t_s: f64) -> Result<bool, String> {
         let terminate = self.iterate(checker, t_s)?;
         self.read_states(checker, t_s)?;
         self.indicators_at(checker, t_s, false)?;
@@ -148,12 +148,7 @@ impl Exchange {
     /// # Errors
     ///
     /// A call that fails, naming it and the time.
-    pub fn step(
-        &mut self,
-        checker: &Checker<'_>,
-        t_s: f64,
-        h_s: f64,
-    ) -> Result<Option<f64>, String> {
+    pub fn step(&mut self, checker: &Checker, t_s: f64, h_s: f64) -> Result<Option<f64>, String> {
         let end_s = t_s + h_s;
         let mut t = t_s;
         while t < end_s {
@@ -183,7 +178,7 @@ impl Exchange {
     }
 
     /// One RK4 step from (`t`, `self.start`) of `dt` into `self.trial`.
-    fn integrate(&mut self, checker: &Checker<'_>, t: f64, dt: f64) -> Result<(), String> {
+    fn integrate(&mut self, checker: &Checker, t: f64, dt: f64) -> Result<(), String> {
         const NODES: [f64; 4] = [0.0, 0.5, 0.5, 1.0];
         for (k, node) in NODES.iter().enumerate() {
             let scale = node * dt;
@@ -201,7 +196,7 @@ impl Exchange {
     }
 
     /// The derivatives at (`t`, `self.stage_state`) into stage `k`.
-    fn derivatives(&mut self, checker: &Checker<'_>, t: f64, k: usize) -> Result<(), String> {
+    fn derivatives(&mut self, checker: &Checker, t: f64, k: usize) -> Result<(), String> {
         self.set_state(checker, t, StateOf::Stage)?;
         let out = &mut self.stages[k];
         // SAFETY: the buffer has one element per state.
@@ -211,7 +206,7 @@ impl Exchange {
     }
 
     /// Sets the model's time to `t` and its states to `which`.
-    fn set_state(&self, checker: &Checker<'_>, t: f64, which: StateOf) -> Result<(), String> {
+    fn set_state(&self, checker: &Checker, t: f64, which: StateOf) -> Result<(), String> {
         let x = match which {
             StateOf::Current => &self.x,
             StateOf::Stage => &self.stage_state,
@@ -232,12 +227,7 @@ impl Exchange {
     /// The indicators at (`t`, the trial's states if `trial`, else the
     /// current ones): into `self.z_trial` for a trial, returning whether
     /// one changed sign from `self.z`; else into `self.z`.
-    fn indicators_at(
-        &mut self,
-        checker: &Checker<'_>,
-        t: f64,
-        trial: bool,
-    ) -> Result<bool, String> {
+    fn indicators_at(&mut self, checker: &Checker, t: f64, trial: bool) -> Result<bool, String> {
         if self.z.is_empty() {
             return Ok(false);
         }
@@ -263,7 +253,7 @@ impl Exchange {
     /// which an indicator changed sign, until the first crossing lies
     /// within [`CROSSING_TOLERANCE_S`] before the far end; moves the model
     /// to that end (time and states) and returns the time.
-    fn locate_crossing(&mut self, checker: &Checker<'_>, t0: f64, t1: f64) -> Result<f64, String> {
+    fn locate_crossing(&mut self, checker: &Checker, t0: f64, t1: f64) -> Result<f64, String> {
         let (mut before, mut after) = (t0, t1);
         let mut after_state = self.trial.clone();
         while after - before > CROSSING_TOLERANCE_S {
@@ -286,7 +276,7 @@ impl Exchange {
 
     /// `fmi2CompletedIntegratorStep` at `t` (the model at its new states):
     /// what the model asks for now.
-    fn completed_step(&mut self, checker: &Checker<'_>, t: f64) -> Result<Completed, String> {
+    fn completed_step(&mut self, checker: &Checker, t: f64) -> Result<Completed, String> {
         self.set_state(checker, t, StateOf::Current)?;
         let (mut enter, mut terminate) = (FMI2_FALSE, FMI2_FALSE);
         // SAFETY: the instance is live; both flags are written through valid pointers.
@@ -309,7 +299,7 @@ impl Exchange {
 
     /// An event at `t`: event mode, the event iteration, continuous-time
     /// mode, the states read again and the indicators.
-    fn event(&mut self, checker: &Checker<'_>, t: f64) -> Result<Event, String> {
+    fn event(&mut self, checker: &Checker, t: f64) -> Result<Event, String> {
         // SAFETY: the instance is live.
         checker.check("fmi2EnterEventMode", t, unsafe {
             (self.api.enter_event_mode)(self.component)
@@ -325,7 +315,7 @@ impl Exchange {
 
     /// `fmi2NewDiscreteStates` until the model needs no more, then
     /// `fmi2EnterContinuousTimeMode`; keeps the next time event.
-    fn iterate(&mut self, checker: &Checker<'_>, t: f64) -> Result<Event, String> {
+    fn iterate(&mut self, checker: &Checker, t: f64) -> Result<Event, String> {
         let mut info = fmi2EventInfo {
             new_discrete_states_needed: FMI2_TRUE,
             ..fmi2EventInfo::default()
@@ -348,7 +338,7 @@ impl Exchange {
     }
 
     /// The model's states at `t` into `self.x`.
-    fn read_states(&mut self, checker: &Checker<'_>, t: f64) -> Result<(), String> {
+    fn read_states(&mut self, checker: &Checker, t: f64) -> Result<(), String> {
         if self.x.is_empty() {
             return Ok(());
         }
