@@ -9,7 +9,7 @@ pub const PLANT_RESOURCE: &str = "plant.toml";
 pub const INTERNAL_STEPS: &str = "internal_steps";
 
 /// Value references of an exported plant: the inputs' elements from 0,
-/// then the outputs', then [`INTERNAL_STEPS`].
+/// then the outputs', then [`INTERNAL_STEPS`], then `time`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct ValueReferences {
     /// Number of input elements.
@@ -31,5 +31,11 @@ impl ValueReferences {
     /// The value reference of [`INTERNAL_STEPS`].
     pub fn internal_steps(self) -> u32 {
         self.inputs + self.outputs
+    }
+
+    /// The value reference of the independent variable, `time` (declared
+    /// in FMI 3.0, where one is required).
+    pub fn time(self) -> u32 {
+        self.internal_steps() + 1
     }
 }

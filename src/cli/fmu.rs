@@ -19,7 +19,7 @@ pub struct Args {
 
 #[derive(Debug, clap::Subcommand)]
 enum Command {
-    /// Export a scenario's plant as an FMI 2.0 co-simulation FMU (inputs
+    /// Export a scenario's plant as an FMI 2.0 (or 3.0) co-simulation FMU (inputs
     /// `tau[i]`, outputs `q[i]`, `qd[i]`, `theta[i]`, …, parameter
     /// `internal_steps`).
     Export(ExportArgs),
@@ -36,6 +36,9 @@ struct ExportArgs {
     /// The FMU to write.
     #[arg(long)]
     out: PathBuf,
+    /// The FMI standard the FMU follows: 2 (FMI 2.0) or 3 (FMI 3.0).
+    #[arg(long, default_value = "2", value_parser = ["2", "3"])]
+    fmi_version: String,
 }
 
 /// Arguments of `scenario fmu bench`.
@@ -85,7 +88,11 @@ pub fn run(args: Args) -> CommandOutcome {
 
 fn export(args: &ExportArgs) -> Result<(), String> {
     let scenario = resolve_scenario(&args.scenario);
-    export::export_scenario(&scenario, &args.out, export::Compression::Deflated)?;
+    let version = match args.fmi_version.as_str() {
+        "3" => FmiVersion::Fmi3,
+        _ => FmiVersion::Fmi2,
+    };
+    export::export_scenario(&scenario, &args.out, version, export::Compression::Deflated)?;
     println!(
         "wrote {} (the plant of {})",
         args.out.display(),

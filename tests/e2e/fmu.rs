@@ -385,6 +385,101 @@ fn fmpy_validates_and_simulates_the_exported_flexible_joint_as_the_physics_says(
     assert!((q - rigid).abs() < 1e-3, "q(1 s) = {q}, rigid {rigid}");
 }
 
+/// The functions FMI 3.0 defines, as the header that fmpy ships declares
+/// them (`FMI3_Export fmi3…TYPE fmi3…;`).
+fn fmi3_functions() -> Vec<String> {
+    let output = Command::new(python())
+        .args([
+            "-c",
+            "import fmpy, os; print(os.path.dirname(fmpy.__file__))",
+        ])
+        .output()
+        .unwrap();
+    let fmpy = PathBuf::from(text(&output).0.trim());
+    let header = std::fs::read_to_string(fmpy.join("c-code/fmi3Functions.h")).unwrap();
+    header
+        .split("FMI3_Export")
+        .skip(1)
+        .filter_map(|d| {
+            let name = d.split_whitespace().nth(1)?.trim_end_matches(';');
+            name.starts_with("fmi3").then(|| name.to_string())
+        })
+        .collect()
+}
+
+#[test]
+fn a_plant_exported_as_fmi3_validates_simulates_and_runs_on_both_backends_as_the_native_plant() {
+    if crate::skip(crate::Needs::Python) {
+        return;
+    }
+    let w = Workdir::new();
+    let scenario = bundled("pd_step_flexible_joint");
+    let out = w.scenario(&[
+        "fmu",
+        "export",
+        &scenario,
+        "--out",
+        "joint3.fmu",
+        "--fmi-version",
+        "3",
+    ]);
+    assert_exit(&out, 0);
+    let fmi3 = w.path().join("joint3.fmu");
+    let fmi2 = export(&w, &scenario, "joint2.fmu");
+    // Every function of the standard is there (fmpy binds them all).
+    let unpacked = harness::fmu::archive::unpack(&fmi3).unwrap();
+    let binary = unpacked.binary(&fmi3).unwrap();
+    assert!(binary.ends_with("binaries/x86_64-linux/settle_fmu.so"));
+    // SAFETY: settle's own FMU binary; loading runs no code of its own.
+    let library = unsafe { libloading::Library::new(&binary) }.unwrap();
+    let names = fmi3_functions();
+    assert!(names.len() > 70, "{names:?}");
+    for name in &names {
+        // SAFETY: only the symbol's presence is checked.
+        let symbol = unsafe { library.get::<*const ()>(name.as_bytes()) };
+        assert!(symbol.is_ok(), "{name} is missing");
+    }
+    // fmpy validates both exports and simulates them alike, to the bit:
+    // one plant, one binary, two standards.
+    let simulate = |fmu: &Path| {
+        fmpy_simulates(
+            fmu,
+            1000,
+            1e-3,
+            &["--input", "tau[0]=1", "--start", "internal_steps=2"],
+            "q[0],theta[0]",
+        )
+    };
+    let (three, two) = (simulate(&fmi3), simulate(&fmi2));
+    assert_eq!(three, two);
+    let q = numbers(&three["q[0]"]);
+    let rigid = 1.0 / (2.0 * 2.5);
+    assert!((q[1000] - rigid).abs() < 1e-3, "q(1 s) = {}", q[1000]);
+    // As the plant of the bundled PD scenario, on either backend: the
+    // native plant's trajectory, bit for bit.
+    run(&w, &scenario, "plant.mcap", 0);
+    for backend in ["native", "fmpy"] {
+        let text = std::fs::read_to_string(bundled("fmu_flexible_joint_native"))
+            .unwrap()
+            .replace(
+                r#"export = "pd_step_flexible_joint.toml""#,
+                &format!("file = {:?}", fmi3.display().to_string()),
+            )
+            .replace(r#"backend = "native""#, &format!("backend = {backend:?}"));
+        w.write(&format!("{backend}.toml"), &text);
+        run(
+            &w,
+            &format!("{backend}.toml"),
+            &format!("{backend}.mcap"),
+            0,
+        );
+        assert_bit_for_bit(
+            &w.path().join("plant.mcap"),
+            &w.path().join(format!("{backend}.mcap")),
+        );
+    }
+}
+
 #[test]
 fn fmpy_validates_and_simulates_the_exported_rapier_arm() {
     if crate::skip(crate::Needs::Python) {

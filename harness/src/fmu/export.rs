@@ -1,4 +1,4 @@
-//! settle's plants as FMI 2.0 co-simulation FMUs.
+//! settle's plants as FMI 2.0 or FMI 3.0 co-simulation FMUs.
 //!
 //! What is exported is the `[plant]` table of a scenario file (or of a
 //! file holding only that table). An exported FMU is the one binary of the `settle-fmu` crate
@@ -17,6 +17,7 @@ use models::Plant;
 use sha2::{Digest, Sha256};
 use zip::write::SimpleFileOptions;
 
+use crate::fmu::description::FmiVersion;
 use crate::scenario::{self, PlantSpec};
 
 use crate::xml::escape;
@@ -100,9 +101,9 @@ fn exportable_plant(path: &Path) -> Result<(String, PlantSpec), String> {
     Ok((name, plant))
 }
 
-/// The `modelDescription.xml` and `resources/plant.toml` of the plant of
-/// the scenario at `path`.
-fn described(path: &Path) -> Result<(String, String), String> {
+/// The `modelDescription.xml` (of FMI `version`) and `resources/plant.toml`
+/// of the plant of the scenario at `path`.
+fn described(path: &Path, version: FmiVersion) -> Result<(String, String), String> {
     let (name, plant) = exportable_plant(path)?;
     let (resource, guid) = plant_resource(&plant)?;
     let built = crate::build::model_plant(&plant, None).map_err(|p| {
@@ -114,22 +115,28 @@ fn described(path: &Path) -> Result<(String, String), String> {
             p.allowed
         )
     })?;
-    Ok((model_description(&name, built.as_ref(), &guid), resource))
+    Ok((
+        model_description(&name, built.as_ref(), &guid, version),
+        resource,
+    ))
 }
 
-/// Exports the plant of the scenario at `scenario` as an FMU at `out`
-/// (written to a temporary file beside it, then renamed into place).
+/// Exports the plant of the scenario at `scenario` as an FMU of FMI
+/// `version` at `out` (written to a temporary file beside it, then renamed
+/// into place). The one binary serves both standards.
 pub fn export_scenario(
     scenario: &Path,
     out: &Path,
+    version: FmiVersion,
     compression: Compression,
 ) -> Result<(), String> {
-    let (description, resource) = described(scenario)?;
+    let (description, resource) = described(scenario, version)?;
     let library = library()?;
     let binary = fs::read(&library).map_err(|e| format!("reading {}: {e}", library.display()))?;
+    let binary_entry = format!("binaries/{}/{MODEL_IDENTIFIER}.so", version.platform());
     let entries: [(&str, &[u8]); 3] = [
         ("modelDescription.xml", description.as_bytes()),
-        ("binaries/linux64/settle_fmu.so", &binary),
+        (&binary_entry, &binary),
         ("resources/plant.toml", resource.as_bytes()),
     ];
     write_zip(out, &entries, compression).map_err(|e| format!("writing {}: {e}", out.display()))
@@ -200,13 +207,15 @@ pub fn library() -> Result<PathBuf, String> {
         })
 }
 
-/// The `modelDescription.xml` of `plant` exported as `name`.
+/// The `modelDescription.xml` of `plant` exported as `name`, of FMI
+/// `version`.
 ///
-/// Inputs are continuous Real inputs starting at 0; outputs continuous
-/// Real outputs, `initial="calculated"` (so listed in InitialUnknowns as
-/// well as in Outputs, FMI 2.0 §2.2.8); [`INTERNAL_STEPS`] a fixed Integer
-/// parameter.
-pub fn model_description(name: &str, plant: &dyn Plant, guid: &str) -> String {
+/// Inputs are continuous float inputs (Real, Float64) starting at 0;
+/// outputs continuous float outputs, `initial="calculated"` (so listed
+/// among the initial unknowns as well as the outputs, FMI 2.0 §2.2.8, FMI
+/// 3.0 §2.4.8); [`INTERNAL_STEPS`] a fixed Integer (UInt32) parameter; FMI
+/// 3.0 also has its independent variable, `time`.
+pub fn model_description(name: &str, plant: &dyn Plant, guid: &str, version: FmiVersion) -> String {
     let vr = ValueReferences::of(plant);
     let mut units: Vec<&str> = plant
         .inputs()
@@ -216,20 +225,38 @@ pub fn model_description(name: &str, plant: &dyn Plant, guid: &str) -> String {
         .map(|p| p.unit)
         .filter(|u| !u.is_empty())
         .collect();
+    if version == FmiVersion::Fmi3 {
+        units.push("s"); // `time`'s
+    }
     units.sort_unstable();
     units.dedup();
+    let tool = format!("settle {}", env!("CARGO_PKG_VERSION"));
     let mut xml = String::new();
     let _ = writeln!(xml, r#"<?xml version="1.0" encoding="UTF-8"?>"#);
-    let _ = writeln!(
-        xml,
-        r#"<fmiModelDescription fmiVersion="2.0" modelName="{}" guid="{guid}" description="settle plant, exported" generationTool="settle {}" variableNamingConvention="structured" numberOfEventIndicators="0">"#,
-        escape(name),
-        env!("CARGO_PKG_VERSION")
-    );
-    let _ = writeln!(
-        xml,
-        r#"  <CoSimulation modelIdentifier="{MODEL_IDENTIFIER}" canHandleVariableCommunicationStepSize="true" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="false" canSerializeFMUstate="false"/>"#
-    );
+    match version {
+        FmiVersion::Fmi2 => {
+            let _ = writeln!(
+                xml,
+                r#"<fmiModelDescription fmiVersion="2.0" modelName="{}" guid="{guid}" description="settle plant, exported" generationTool="{tool}" variableNamingConvention="structured" numberOfEventIndicators="0">"#,
+                escape(name),
+            );
+            let _ = writeln!(
+                xml,
+                r#"  <CoSimulation modelIdentifier="{MODEL_IDENTIFIER}" canHandleVariableCommunicationStepSize="true" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="false" canSerializeFMUstate="false"/>"#
+            );
+        }
+        FmiVersion::Fmi3 => {
+            let _ = writeln!(
+                xml,
+                r#"<fmiModelDescription fmiVersion="3.0" modelName="{}" instantiationToken="{guid}" description="settle plant, exported" generationTool="{tool}" variableNamingConvention="structured">"#,
+                escape(name),
+            );
+            let _ = writeln!(
+                xml,
+                r#"  <CoSimulation modelIdentifier="{MODEL_IDENTIFIER}" canHandleVariableCommunicationStepSize="true" canGetAndSetFMUState="false" canSerializeFMUState="false" hasEventMode="false" providesIntermediateUpdate="false" canReturnEarlyAfterIntermediateUpdate="false"/>"#
+            );
+        }
+    }
     xml.push_str("  <UnitDefinitions>\n");
     for unit in &units {
         let _ = writeln!(xml, r#"    <Unit name="{}"/>"#, escape(unit));
@@ -237,50 +264,84 @@ pub fn model_description(name: &str, plant: &dyn Plant, guid: &str) -> String {
     xml.push_str("  </UnitDefinitions>\n");
     xml.push_str(r#"  <DefaultExperiment startTime="0" stepSize="0.001"/>"#);
     xml.push_str("\n  <ModelVariables>\n");
-    let mut index = 0;
+    let float = |name: String, vr: usize, description: &str, causality: &str, unit: &str| {
+        let unit = unit_attribute(unit);
+        let (initial, start) = match causality {
+            "output" => (r#" initial="calculated""#, ""),
+            _ => ("", r#" start="0""#),
+        };
+        let common = format!(
+            r#"name="{name}" valueReference="{vr}" description="{}" causality="{causality}" variability="continuous"{initial}"#,
+            escape(description)
+        );
+        match version {
+            FmiVersion::Fmi2 => {
+                format!("    <ScalarVariable {common}><Real{start}{unit}/></ScalarVariable>\n")
+            }
+            FmiVersion::Fmi3 => format!("    <Float64 {common}{start}{unit}/>\n"),
+        }
+    };
     for (port, range) in plant.inputs().ranges() {
         let start = range.start;
         for i in range {
-            index += 1;
-            let _ = writeln!(
-                xml,
-                r#"    <ScalarVariable name="{}[{}]" valueReference="{i}" description="{}" causality="input" variability="continuous"><Real start="0"{}/></ScalarVariable>"#,
-                port.name,
-                i - start,
-                escape(port.description),
-                unit_attribute(port.unit)
-            );
+            let name = format!("{}[{}]", port.name, i - start);
+            xml.push_str(&float(name, i, port.description, "input", port.unit));
         }
     }
-    let first_output = index + 1;
+    let first_output = vr.inputs as usize;
     for (port, range) in plant.outputs().ranges() {
         let start = range.start;
         for i in range {
-            index += 1;
-            let _ = writeln!(
-                xml,
-                r#"    <ScalarVariable name="{}[{}]" valueReference="{}" description="{}" causality="output" variability="continuous" initial="calculated"><Real{}/></ScalarVariable>"#,
-                port.name,
-                i - start,
-                vr.inputs as usize + i,
-                escape(port.description),
-                unit_attribute(port.unit)
-            );
+            let name = format!("{}[{}]", port.name, i - start);
+            let reference = first_output + i;
+            xml.push_str(&float(
+                name,
+                reference,
+                port.description,
+                "output",
+                port.unit,
+            ));
         }
     }
-    let _ = writeln!(
-        xml,
-        r#"    <ScalarVariable name="{INTERNAL_STEPS}" valueReference="{}" description="plant steps per communication step" causality="parameter" variability="fixed"><Integer start="1" min="1"/></ScalarVariable>"#,
+    let steps = format!(
+        r#"name="{INTERNAL_STEPS}" valueReference="{}" description="plant steps per communication step" causality="parameter" variability="fixed""#,
         vr.internal_steps()
     );
-    xml.push_str("  </ModelVariables>\n  <ModelStructure>\n    <Outputs>\n");
-    let unknowns: String = (first_output..=index)
-        .map(|k| format!("      <Unknown index=\"{k}\"/>\n"))
-        .collect();
-    xml.push_str(&unknowns);
-    xml.push_str("    </Outputs>\n    <InitialUnknowns>\n");
-    xml.push_str(&unknowns);
-    xml.push_str("    </InitialUnknowns>\n  </ModelStructure>\n</fmiModelDescription>\n");
+    let outputs = first_output..vr.internal_steps() as usize;
+    match version {
+        FmiVersion::Fmi2 => {
+            let _ = writeln!(
+                xml,
+                r#"    <ScalarVariable {steps}><Integer start="1" min="1"/></ScalarVariable>"#
+            );
+            xml.push_str("  </ModelVariables>\n  <ModelStructure>\n    <Outputs>\n");
+            // FMI 2.0 names the unknowns by their 1-based index in ModelVariables.
+            let unknowns: String = outputs
+                .map(|k| format!("      <Unknown index=\"{}\"/>\n", k + 1))
+                .collect();
+            xml.push_str(&unknowns);
+            xml.push_str("    </Outputs>\n    <InitialUnknowns>\n");
+            xml.push_str(&unknowns);
+            xml.push_str("    </InitialUnknowns>\n  </ModelStructure>\n");
+        }
+        FmiVersion::Fmi3 => {
+            let _ = writeln!(xml, r#"    <UInt32 {steps} start="1" min="1"/>"#);
+            let _ = writeln!(
+                xml,
+                r#"    <Float64 name="time" valueReference="{}" description="the independent variable" causality="independent" variability="continuous" unit="s"/>"#,
+                vr.time()
+            );
+            xml.push_str("  </ModelVariables>\n  <ModelStructure>\n");
+            for k in outputs.clone() {
+                let _ = writeln!(xml, r#"    <Output valueReference="{k}"/>"#);
+            }
+            for k in outputs {
+                let _ = writeln!(xml, r#"    <InitialUnknown valueReference="{k}"/>"#);
+            }
+            xml.push_str("  </ModelStructure>\n");
+        }
+    }
+    xml.push_str("</fmiModelDescription>\n");
     xml
 }
 
@@ -308,7 +369,7 @@ mod tests {
             initial_angle_rad: 0.0,
         })
         .unwrap();
-        let xml = model_description("joint", &plant, "{g}");
+        let xml = model_description("joint", &plant, "{g}", FmiVersion::Fmi2);
         let md = ModelDescription::parse(&xml).unwrap();
         let vr = ValueReferences::of(&plant);
         assert_eq!(md.variables.len() as u32, vr.internal_steps() + 1);
@@ -330,6 +391,42 @@ mod tests {
             (VariableType::Integer, vr.internal_steps())
         );
         assert_eq!(md.model_identifier, MODEL_IDENTIFIER);
+    }
+
+    #[test]
+    fn an_fmi3_description_has_the_same_layout_in_fmi3_types_and_its_time() {
+        let plant = models::plant::FlexibleJoint::new(models::plant::FlexibleJointParams {
+            motor_inertia_kgm2: 0.5,
+            link_inertia_kgm2: 2.0,
+            stiffness_nm_per_rad: 2000.0,
+            damping_nms_per_rad: 1.0,
+            gravity_load_nm: 0.0,
+            initial_angle_rad: 0.0,
+        })
+        .unwrap();
+        let md =
+            ModelDescription::parse(&model_description("joint", &plant, "{g}", FmiVersion::Fmi3))
+                .unwrap();
+        let vr = ValueReferences::of(&plant);
+        assert_eq!((md.version, md.guid.as_str()), (FmiVersion::Fmi3, "{g}"));
+        let kind = |name: &str| {
+            let v = md.variable(name).unwrap();
+            (v.value_reference, v.causality, v.kind)
+        };
+        assert_eq!(kind("tau[0]"), (0, Causality::Input, VariableType::Float64));
+        assert_eq!(kind("q[0]").2, VariableType::Float64);
+        assert_eq!(
+            kind(INTERNAL_STEPS),
+            (
+                vr.internal_steps(),
+                Causality::Parameter,
+                VariableType::UInt32
+            )
+        );
+        assert_eq!(
+            kind("time"),
+            (vr.time(), Causality::Independent, VariableType::Float64)
+        );
     }
 
     #[test]

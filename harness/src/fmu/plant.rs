@@ -17,7 +17,7 @@ use models::Plant;
 use models::plant::PlantError;
 use models::port::{Layout, Port};
 
-use super::description::VariableType;
+use super::description::{FmiVersion, VariableType};
 use super::mapping::{PortMap, fit};
 use super::{Backend, Group, Outputs, Setup, Stepped, export, start};
 use crate::scenario::{FmuPlantSpec, Problem};
@@ -108,7 +108,13 @@ fn fmu_file(spec: &FmuPlantSpec) -> Result<(PathBuf, Option<tempfile::TempDir>),
                 .tempdir()
                 .map_err(|e| exported(format!("cannot make a folder for the exported FMU: {e}")))?;
             let fmu = dir.path().join("plant.fmu");
-            export::export_scenario(scenario, &fmu, export::Compression::Stored).map_err(|e| {
+            export::export_scenario(
+                scenario,
+                &fmu,
+                FmiVersion::Fmi2,
+                export::Compression::Stored,
+            )
+            .map_err(|e| {
                 exported(format!(
                     "exporting the plant of {}: {e}",
                     scenario.display()

@@ -6,13 +6,14 @@
 //! communication step takes (1 by default, so that an FMU stepped at the
 //! master's substep reproduces the native plant exactly).
 
-use std::ffi::{CString, c_char};
+use std::ffi::{CStr, CString};
 use std::path::{Path, PathBuf};
 
 use models::Plant;
 use settle_plant::PlantSpec;
 use settle_plant::export::{INTERNAL_STEPS, PLANT_RESOURCE, ValueReferences};
 use settle_plant::fmi2::*;
+use settle_plant::fmi3::{fmi3InstanceEnvironment, fmi3LogMessageCallback};
 
 /// Where an instance is in FMI 2.0's co-simulation state machine
 /// (§4.2.4), as far as settle checks it.
@@ -31,50 +32,77 @@ pub enum Mode {
 }
 
 /// The logger of the environment that instantiated the FMU.
-pub struct Logger {
-    callback: Option<fmi2CallbackLogger>,
-    environment: fmi2ComponentEnvironment,
-    instance: CString,
+pub enum Logger {
+    /// FMI 2.0's: printf-style, with the instance's name.
+    Fmi2 {
+        /// The callback, if the environment gave one.
+        callback: Option<fmi2CallbackLogger>,
+        /// Handed back to the callback.
+        environment: fmi2ComponentEnvironment,
+        /// The instance's name.
+        instance: CString,
+    },
+    /// FMI 3.0's: the message as it is.
+    Fmi3 {
+        /// The callback, if the environment gave one.
+        callback: Option<fmi3LogMessageCallback>,
+        /// Handed back to the callback.
+        environment: fmi3InstanceEnvironment,
+    },
 }
 
 impl Logger {
-    /// The environment's logger, for instance `instance`.
-    pub fn new(
+    /// The FMI 2.0 environment's logger, for instance `instance`.
+    pub fn fmi2(
         callback: Option<fmi2CallbackLogger>,
         environment: fmi2ComponentEnvironment,
         instance: &str,
     ) -> Self {
-        Logger {
+        Logger::Fmi2 {
             callback,
             environment,
             instance: CString::new(instance.replace('\0', "")).expect("NULs removed"),
         }
     }
 
-    /// Reports `message` with `status` to the environment: the message is
-    /// the printf format, with every `%` doubled, and there are no
-    /// arguments.
+    /// Reports `message` with `status` (FMI 2.0 and 3.0 number statuses
+    /// alike) to the environment; FMI 2.0 takes the message as the printf
+    /// format, with every `%` doubled, and no arguments.
     pub fn log(&self, status: fmi2Status, message: &str) {
-        let Some(callback) = self.callback else {
-            return;
-        };
-        let category: &[u8] = if status >= FMI2_ERROR {
-            b"logStatusError\0"
+        let category: &CStr = if status >= FMI2_ERROR {
+            c"logStatusError"
         } else {
-            b"logAll\0"
+            c"logAll"
         };
-        let format =
-            CString::new(message.replace('\0', "").replace('%', "%%")).expect("NULs removed");
-        // SAFETY: the environment gave the callback for exactly this; every
-        // string is NUL-terminated and outlives the call.
-        unsafe {
-            callback(
-                self.environment,
-                self.instance.as_ptr(),
-                status,
-                category.as_ptr().cast::<c_char>(),
-                format.as_ptr(),
-            );
+        let text = |s: String| CString::new(s.replace('\0', "")).expect("NULs removed");
+        match self {
+            Logger::Fmi2 {
+                callback: Some(callback),
+                environment,
+                instance,
+            } => {
+                let format = text(message.replace('%', "%%"));
+                // SAFETY: the environment gave the callback for exactly
+                // this; every string is NUL-terminated and outlives the call.
+                unsafe {
+                    callback(
+                        *environment,
+                        instance.as_ptr(),
+                        status,
+                        category.as_ptr(),
+                        format.as_ptr(),
+                    );
+                }
+            }
+            Logger::Fmi3 {
+                callback: Some(callback),
+                environment,
+            } => {
+                let message = text(message.to_string());
+                // SAFETY: as above.
+                unsafe { callback(*environment, status, category.as_ptr(), message.as_ptr()) };
+            }
+            _ => {}
         }
     }
 }
@@ -94,24 +122,15 @@ pub struct Instance {
 }
 
 impl Instance {
-    /// The plant described in the FMU's resources, checked against `guid`.
+    /// The plant described in the FMU's resources folder `resources`,
+    /// checked against `guid` (FMI 3.0's instantiation token).
     ///
     /// # Errors
     ///
-    /// When the FMU is not asked for co-simulation, the resources cannot be
-    /// read, the plant is invalid or the GUID is not the FMU's.
-    pub fn new(
-        fmu_type: fmi2Type,
-        guid: &str,
-        resource_uri: &str,
-        logger: Logger,
-    ) -> Result<Self, String> {
-        if fmu_type != FMI2_CO_SIMULATION {
-            return Err(
-                "settle's FMUs are co-simulation FMUs only (fmuType = fmi2CoSimulation)".into(),
-            );
-        }
-        let file = resources_dir(resource_uri)?.join(PLANT_RESOURCE);
+    /// When the resources cannot be read, the plant is invalid or the GUID
+    /// is not the FMU's.
+    pub fn new(guid: &str, resources: &Path, logger: Logger) -> Result<Self, String> {
+        let file = resources.join(PLANT_RESOURCE);
         let text = std::fs::read_to_string(&file)
             .map_err(|e| format!("cannot read {}: {e}", file.display()))?;
         let written_guid = toml::from_str::<toml::Table>(&text)
@@ -192,6 +211,8 @@ impl Instance {
             Ok(self.inputs[i])
         } else if vr < self.vr.internal_steps() {
             Ok(self.outputs[i - self.vr.inputs as usize])
+        } else if vr == self.vr.time() {
+            Ok(self.time_s)
         } else {
             Err(format!("value reference {vr} is not a Real variable"))
         }
@@ -263,7 +284,11 @@ impl Instance {
 }
 
 /// The folder a `file:` resource URI names (percent-decoded).
-fn resources_dir(uri: &str) -> Result<PathBuf, String> {
+///
+/// # Errors
+///
+/// When `uri` is not a UTF-8 `file:` URI.
+pub fn resources_dir(uri: &str) -> Result<PathBuf, String> {
     let path = uri
         .strip_prefix("file://")
         .or_else(|| uri.strip_prefix("file:"))

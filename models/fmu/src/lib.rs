@@ -1,17 +1,20 @@
-//! # settle-fmu — settle's plants as FMI 2.0 co-simulation FMUs
+//! # settle-fmu — settle's plants as FMI 2.0 and 3.0 co-simulation FMUs
 //!
 //! This crate is the binary inside every FMU that `scenario fmu export`
 //! makes: the 34 `fmi2*` functions of FMI 2.0 co-simulation (all that
-//! fmpy's `FMU2Slave` looks up), each translating C arguments to a call on
-//! an [`instance::Instance`], which builds the plant named in the FMU's
-//! `resources/plant.toml`. What settle's plants cannot do — FMU state,
-//! directional derivatives, input derivatives, asynchronous steps — is
-//! declared so in the model description and returns `fmi2Error` here.
+//! fmpy's `FMU2Slave` looks up) and, in [`fmi3`], every `fmi3*` function
+//! of FMI 3.0, each translating C arguments to a call on an
+//! [`instance::Instance`], which builds the plant named in the FMU's
+//! `resources/plant.toml`; the model description says which standard an
+//! FMU follows. What settle's plants cannot do — FMU state, directional
+//! derivatives, input derivatives, asynchronous steps — is declared so in
+//! the model description and returns `fmi2Error` (`fmi3Error`) here.
 //!
 //! No panic crosses the C boundary: every function catches it and returns
 //! `fmi2Fatal`.
 #![allow(clippy::missing_safety_doc)]
 
+pub mod fmi3;
 pub mod instance;
 
 use std::ffi::{CStr, c_char, c_int, c_void};
@@ -34,7 +37,7 @@ type Fmi2StatusKind = c_int;
 ///
 /// `c` is null or a pointer that `fmi2Instantiate` returned and
 /// `fmi2FreeInstance` has not freed.
-unsafe fn with(
+pub(crate) unsafe fn with(
     c: fmi2Component,
     call: &str,
     f: impl FnOnce(&mut Instance) -> Result<(), String>,
@@ -92,7 +95,7 @@ unsafe fn slice_mut<'a, T>(p: *mut T, n: usize) -> &'a mut [T] {
 /// # Safety
 ///
 /// `s` is null or NUL-terminated.
-unsafe fn text(s: fmi2String) -> String {
+pub(crate) unsafe fn text(s: fmi2String) -> String {
     if s.is_null() {
         String::new()
     } else {
@@ -136,14 +139,19 @@ pub unsafe extern "C" fn fmi2Instantiate(
         unsafe { (text(instance_name), text(guid), text(resource_location)) };
     let callbacks = unsafe { functions.as_ref() };
     let logger = || {
-        Logger::new(
+        Logger::fmi2(
             callbacks.and_then(|f| f.logger),
             callbacks.map_or(std::ptr::null_mut(), |f| f.component_environment),
             &name,
         )
     };
     let made = catch_unwind(AssertUnwindSafe(|| {
-        Instance::new(fmu_type, &guid, &resources, logger())
+        if fmu_type != FMI2_CO_SIMULATION {
+            return Err(
+                "settle's FMUs are co-simulation FMUs only (fmuType = fmi2CoSimulation)".into(),
+            );
+        }
+        Instance::new(&guid, &instance::resources_dir(&resources)?, logger())
     }));
     let failure = match made {
         Ok(Ok(instance)) => return Box::into_raw(Box::new(instance)).cast(),
@@ -207,7 +215,7 @@ pub unsafe extern "C" fn fmi2Reset(c: fmi2Component) -> fmi2Status {
 }
 
 /// Reads `n` values of value references `vr` with `get` into `value`.
-unsafe fn get_each<T>(
+pub(crate) unsafe fn get_each<T>(
     c: fmi2Component,
     call: &str,
     vr: *const fmi2ValueReference,
@@ -227,7 +235,7 @@ unsafe fn get_each<T>(
 }
 
 /// Writes `n` values from `value` to value references `vr` with `set`.
-unsafe fn set_each<T: Copy>(
+pub(crate) unsafe fn set_each<T: Copy>(
     c: fmi2Component,
     call: &str,
     vr: *const fmi2ValueReference,
@@ -247,7 +255,7 @@ unsafe fn set_each<T: Copy>(
 
 /// Fails for any value reference: settle's FMUs have no variables of the
 /// type `call` reads or writes.
-unsafe fn none_of_type(c: fmi2Component, call: &str, n: usize) -> fmi2Status {
+pub(crate) unsafe fn none_of_type(c: fmi2Component, call: &str, n: usize) -> fmi2Status {
     unsafe {
         with(c, call, |_| {
             if n == 0 {
@@ -341,7 +349,7 @@ pub unsafe extern "C" fn fmi2SetString(
 
 /// Fails with `fmi2Error`: the model description declares `call`'s
 /// capability absent.
-unsafe fn unsupported(c: fmi2Component, call: &str) -> fmi2Status {
+pub(crate) unsafe fn unsupported(c: fmi2Component, call: &str) -> fmi2Status {
     unsafe { with(c, call, |_| Err("not supported by settle's FMUs".into())) }
 }
 
