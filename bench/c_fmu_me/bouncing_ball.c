@@ -10,7 +10,11 @@
  * rest, default 1 m) and `stop_time_s` (default 1e300 s, never): a time
  * event there ends the simulation (terminateSimulation); and the Boolean
  * `ends_at_rest` (default false): once the ball rests, the next
- * fmi2CompletedIntegratorStep ends the simulation. The one event indicator is h: a bounce is a state
+ * fmi2CompletedIntegratorStep ends the simulation. With the parameter
+ * `step_event_period_s` > 0, fmi2CompletedIntegratorStep asks for a step
+ * event (enterEventMode) at the first completed step at or after each
+ * multiple of it (within 1 ns); the event iteration that follows counts it
+ * in the Integer `step_events` and changes nothing else. The one event indicator is h: a bounce is a state
  * event where h reaches 0 going down, handled in fmi2NewDiscreteStates,
  * which puts the ball at h = 0 going up at e times its speed. A bounce
  * slower than 1e-6 m/s leaves the ball resting on the floor (g no longer
@@ -38,9 +42,9 @@
 #define GUID "{0c7e58a2-3d41-4b9a-a6f2-8e15d9b4c7a0}"
 
 /* Real value references, as in modelDescription.xml. */
-enum { VR_H, VR_DER_H, VR_V, VR_DER_V, VR_G, VR_E, VR_H0, VR_STOP_TIME, N_REALS };
+enum { VR_H, VR_DER_H, VR_V, VR_DER_V, VR_G, VR_E, VR_H0, VR_STOP_TIME, VR_STEP_PERIOD, N_REALS };
 /* Integer value references. */
-enum { VR_BOUNCES };
+enum { VR_BOUNCES, VR_STEP_EVENTS };
 /* Boolean value references. */
 enum { VR_ENDS_AT_REST };
 
@@ -50,6 +54,9 @@ enum { VR_ENDS_AT_REST };
 typedef struct {
     fmi2Real r[N_REALS];
     fmi2Integer bounces;
+    fmi2Integer step_events;
+    int step_event_pending;
+    fmi2Real next_step_event;
     int resting;
     fmi2Boolean ends_at_rest;
     fmi2Real time;
@@ -142,6 +149,9 @@ fmi2Status fmi2ExitInitializationMode(fmi2Component c) {
     inst->r[VR_H] = inst->r[VR_H0];
     inst->r[VR_V] = 0.0;
     inst->bounces = 0;
+    inst->step_events = 0;
+    inst->step_event_pending = 0;
+    inst->next_step_event = inst->time + inst->r[VR_STEP_PERIOD];
     derivatives(inst);
     return fmi2OK;
 }
@@ -171,11 +181,11 @@ fmi2Status fmi2GetInteger(fmi2Component c, const fmi2ValueReference vr[], size_t
                           fmi2Integer value[]) {
     Instance *inst = c;
     for (size_t i = 0; i < nvr; i++) {
-        if (vr[i] != VR_BOUNCES) {
+        if (vr[i] != VR_BOUNCES && vr[i] != VR_STEP_EVENTS) {
             LOG_ERROR(inst, "fmi2GetInteger: no Integer variable has value reference %u", vr[i]);
             return fmi2Error;
         }
-        value[i] = inst->bounces;
+        value[i] = vr[i] == VR_BOUNCES ? inst->bounces : inst->step_events;
     }
     return fmi2OK;
 }
@@ -203,7 +213,8 @@ fmi2Status fmi2SetReal(fmi2Component c, const fmi2ValueReference vr[], size_t nv
                        const fmi2Real value[]) {
     Instance *inst = c;
     for (size_t i = 0; i < nvr; i++) {
-        if (vr[i] != VR_G && vr[i] != VR_E && vr[i] != VR_H0 && vr[i] != VR_STOP_TIME) {
+        if (vr[i] != VR_G && vr[i] != VR_E && vr[i] != VR_H0 && vr[i] != VR_STOP_TIME &&
+            vr[i] != VR_STEP_PERIOD) {
             LOG_ERROR(inst, "fmi2SetReal: value reference %u is not a parameter", vr[i]);
             return fmi2Error;
         }
@@ -296,6 +307,10 @@ fmi2Status fmi2NewDiscreteStates(fmi2Component c, fmi2EventInfo *info) {
     } else {
         info->valuesOfContinuousStatesChanged = fmi2False;
     }
+    if (inst->step_event_pending) {
+        inst->step_events++;
+        inst->step_event_pending = 0;
+    }
     const fmi2Real stop = inst->r[VR_STOP_TIME];
     info->newDiscreteStatesNeeded = fmi2False;
     info->terminateSimulation = inst->time >= stop ? fmi2True : fmi2False;
@@ -316,7 +331,12 @@ fmi2Status fmi2CompletedIntegratorStep(fmi2Component c, fmi2Boolean noSetPrior,
                                        fmi2Boolean *terminateSimulation) {
     Instance *inst = c;
     (void)noSetPrior;
-    *enterEventMode = fmi2False;
+    const fmi2Real period = inst->r[VR_STEP_PERIOD];
+    inst->step_event_pending = period > 0.0 && inst->time >= inst->next_step_event - 1e-9;
+    if (inst->step_event_pending) {
+        inst->next_step_event += period;
+    }
+    *enterEventMode = inst->step_event_pending ? fmi2True : fmi2False;
     *terminateSimulation = inst->resting && inst->ends_at_rest ? fmi2True : fmi2False;
     return fmi2OK;
 }

@@ -70,6 +70,17 @@
                     initial="calculated" description="How many times the ball has bounced">
       <Integer/>
     </ScalarVariable>
+    <!-- 11 -->
+    <ScalarVariable name="step_event_period_s" valueReference="8" causality="parameter"
+                    variability="fixed"
+                    description="fmi2CompletedIntegratorStep asks for a step event at the first step at or after each multiple of this (0: never)">
+      <Real unit="s" start="0"/>
+    </ScalarVariable>
+    <!-- 12 -->
+    <ScalarVariable name="step_events" valueReference="1" causality="output" variability="discrete"
+                    initial="calculated" description="How many step events the event iterations have handled">
+      <Integer/>
+    </ScalarVariable>
   </ModelVariables>
 
   <ModelStructure>
@@ -77,6 +88,7 @@
       <Unknown index="1" dependencies=""/>
       <Unknown index="3" dependencies=""/>
       <Unknown index="10" dependencies=""/>
+      <Unknown index="12" dependencies=""/>
     </Outputs>
     <Derivatives>
       <Unknown index="2" dependencies="3"/>
@@ -88,6 +100,7 @@
       <Unknown index="3" dependencies=""/>
       <Unknown index="4" dependencies="5"/>
       <Unknown index="10" dependencies=""/>
+      <Unknown index="12" dependencies=""/>
     </InitialUnknowns>
   </ModelStructure>
 </fmiModelDescription>

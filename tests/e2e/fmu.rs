@@ -1186,6 +1186,66 @@ signal = "/tick.plant.h[0]"
 }
 
 #[test]
+fn a_step_event_that_a_completed_integrator_step_asks_for_is_handled_on_both_backends() {
+    if crate::skip(crate::Needs::Python) {
+        return;
+    }
+    // With `step_event_period_s` = 0.25, the ball's completed steps ask for
+    // a step event at 0.25, 0.5, 0.75 and 1 s, none of them a bounce's tick
+    // (t₁ = 0.4515 s, t₂ = 1.174 s): each event iteration counts one in
+    // `step_events`, which at every tick must be the multiples of 0.25 s
+    // reached, and it changes nothing else: the heights are the run's
+    // without step events, bit for bit.
+    let w = Workdir::new();
+    let fmu = c_fmu(&w, "BouncingBallME");
+    let scenario = |backend: &str, start: &str| {
+        format!(
+            r#"
+name = "ball"
+duration_s = 1.1
+
+[plant]
+kind = "fmu"
+file = "{}"
+backend = "{backend}"
+outputs = {{ h = ["h"], v = ["v"], step_events = ["step_events"] }}
+start = {{ {start} }}
+
+[controller]
+kind = "none"
+
+[score]
+signal = "/tick.plant.h[0]"
+"#,
+            fmu.display()
+        )
+    };
+    let mut runs = Vec::new();
+    for backend in ["native", "fmpy"] {
+        for (name, start) in [
+            ("plain", "h0_m = 1.0"),
+            ("stepped", "step_event_period_s = 0.25"),
+        ] {
+            let file = format!("{backend}-{name}");
+            w.write(&format!("{file}.toml"), &scenario(backend, start));
+            run(&w, &format!("{file}.toml"), &format!("{file}.mcap"), 0);
+        }
+        let plain = states(&w.path().join(format!("{backend}-plain.mcap")));
+        let stepped = states(&w.path().join(format!("{backend}-stepped.mcap")));
+        assert_eq!(stepped.len(), 1101);
+        for (j, (a, b)) in plain.iter().zip(&stepped).enumerate() {
+            let t = j as f64 * 1e-3;
+            let reached = ((t + 1e-9) / 0.25).floor();
+            assert_eq!(b["step_events"][0], reached, "{backend}, t = {t} s");
+            assert_eq!(a["step_events"][0], 0.0);
+            assert_eq!((a["h"][0], a["v"][0]), (b["h"][0], b["v"][0]), "t = {t} s");
+        }
+        runs.push(w.path().join(format!("{backend}-stepped.mcap")));
+    }
+    assert_bit_for_bit(&runs[0], &runs[1]);
+}
+
+#[test]
 fn a_string_output_is_logged_on_events_whenever_it_changes_on_both_backends() {
     if crate::skip(crate::Needs::Python) {
         return;
