@@ -66,6 +66,8 @@
     <Float64 name="end_time_s" valueReference="14" causality="parameter" variability="fixed" start="1e300" unit="s"/>
     <Int8 name="substeps" valueReference="15" causality="parameter" variability="fixed" start="1"/>
     <String name="label" valueReference="16" causality="parameter" variability="fixed"><Start value="spring"/></String>
+    <Float64 name="force_parts" valueReference="17" causality="input" variability="continuous" start="0 0" unit="N"
+      description="added to force"><Dimension start="2"/></Float64>
   </ModelVariables>
 
   <ModelStructure>

@@ -4,7 +4,8 @@
  *
  *     m x'' + c x' + k x = force
  *
- * Input `force` (Float64, N). Outputs: `x` (m) and `v` (m/s) as Float64;
+ * Inputs `force` (Float64, N) and `force_parts`, a Float64 array of 2
+ * values added to it (N). Outputs: `x` (m) and `v` (m/s) as Float64;
  * `state`, a Float32 array of 2 values (x, v); `crossings`, a UInt16
  * (how many times x has changed sign); `steps`, an Int64 (doSteps taken);
  * `moving_right`, a Boolean (v > 0); `sign`, an Enumeration of type
@@ -17,7 +18,7 @@
  * Each fmi3DoStep(t, h) takes `substeps` semi-implicit (symplectic) Euler
  * steps of h / substeps with the force held:
  *
- *     v += dt (force - c v - k x) / m;   x += dt v
+ *     v += dt (f - c v - k x) / m;   x += dt v,   f = force + force_parts[0] + force_parts[1]
  *
  * The FMU ends the simulation itself once it reaches `end_time_s`
  * (default 1e300 s, never): the step that reaches it goes only as far,
@@ -60,6 +61,7 @@ enum {
     VR_END_TIME,
     VR_SUBSTEPS,
     VR_LABEL,
+    VR_FORCE_PARTS,
 };
 
 #define LABEL_BYTES 64
@@ -71,7 +73,7 @@ typedef struct {
     fmi3InstanceEnvironment environment;
     fmi3LogMessageCallback log;
     Mode mode;
-    double time, force, x, v;
+    double time, force, force_parts[2], x, v;
     double mass, stiffness, damping, x0, end_time;
     int8_t substeps;
     uint16_t crossings;
@@ -92,6 +94,7 @@ static void set_defaults(Instance *m) {
     m->mode = INSTANTIATED;
     m->time = 0.0;
     m->force = 0.0;
+    m->force_parts[0] = m->force_parts[1] = 0.0;
     m->mass = 1.0;
     m->stiffness = 100.0;
     m->damping = 1.0;
@@ -113,9 +116,10 @@ static void update_direction(Instance *m) {
 /* One communication step of h, in m->substeps Euler steps. */
 static void advance(Instance *m, double h) {
     double dt = h / m->substeps;
+    double force = m->force + m->force_parts[0] + m->force_parts[1];
     for (int k = 0; k < m->substeps; k++) {
         double before = m->x;
-        m->v += dt * (m->force - m->damping * m->v - m->stiffness * m->x) / m->mass;
+        m->v += dt * (force - m->damping * m->v - m->stiffness * m->x) / m->mass;
         m->x += dt * m->v;
         if ((before < 0) != (m->x < 0)) m->crossings++;
     }
@@ -230,10 +234,11 @@ fmi3Status fmi3DoStep(fmi3Instance instance, fmi3Float64 currentCommunicationPoi
 
 /* ---- getters ------------------------------------------------------------ */
 
-/* How many values the n variables hold, `state` holding 2. */
+/* How many values the n variables hold, the arrays `state` and
+ * `force_parts` holding 2. */
 static size_t values_of(const fmi3ValueReference vr[], size_t n) {
     size_t count = 0;
-    for (size_t i = 0; i < n; i++) count += vr[i] == VR_STATE ? 2 : 1;
+    for (size_t i = 0; i < n; i++) count += vr[i] == VR_STATE || vr[i] == VR_FORCE_PARTS ? 2 : 1;
     return count;
 }
 
@@ -258,18 +263,22 @@ static size_t values_of(const fmi3ValueReference vr[], size_t n) {
 fmi3Status fmi3GetFloat64(fmi3Instance instance, const fmi3ValueReference vr[], size_t nvr,
                           fmi3Float64 values[], size_t nValues) {
     Instance *m = instance;
-    COUNT("fmi3GetFloat64", nvr);
-    for (size_t i = 0; i < nvr; i++) {
+    COUNT("fmi3GetFloat64", values_of(vr, nvr));
+    for (size_t i = 0, k = 0; i < nvr; i++) {
         switch (vr[i]) {
-        case VR_TIME: values[i] = m->time; break;
-        case VR_FORCE: values[i] = m->force; break;
-        case VR_X: values[i] = m->x; break;
-        case VR_V: values[i] = m->v; break;
-        case VR_MASS: values[i] = m->mass; break;
-        case VR_STIFFNESS: values[i] = m->stiffness; break;
-        case VR_DAMPING: values[i] = m->damping; break;
-        case VR_X0: values[i] = m->x0; break;
-        case VR_END_TIME: values[i] = m->end_time; break;
+        case VR_TIME: values[k++] = m->time; break;
+        case VR_FORCE: values[k++] = m->force; break;
+        case VR_FORCE_PARTS:
+            values[k++] = m->force_parts[0];
+            values[k++] = m->force_parts[1];
+            break;
+        case VR_X: values[k++] = m->x; break;
+        case VR_V: values[k++] = m->v; break;
+        case VR_MASS: values[k++] = m->mass; break;
+        case VR_STIFFNESS: values[k++] = m->stiffness; break;
+        case VR_DAMPING: values[k++] = m->damping; break;
+        case VR_X0: values[k++] = m->x0; break;
+        case VR_END_TIME: values[k++] = m->end_time; break;
         default: UNKNOWN("fmi3GetFloat64", vr[i]);
         }
     }
@@ -352,14 +361,19 @@ fmi3Status fmi3GetString(fmi3Instance instance, const fmi3ValueReference vr[], s
 fmi3Status fmi3SetFloat64(fmi3Instance instance, const fmi3ValueReference vr[], size_t nvr,
                           const fmi3Float64 values[], size_t nValues) {
     Instance *m = instance;
-    for (size_t i = 0; i < nvr && i < nValues; i++) {
+    COUNT("fmi3SetFloat64", values_of(vr, nvr));
+    for (size_t i = 0, k = 0; i < nvr; i++) {
         switch (vr[i]) {
-        case VR_FORCE: m->force = values[i]; break;
-        case VR_MASS: m->mass = values[i]; break;
-        case VR_STIFFNESS: m->stiffness = values[i]; break;
-        case VR_DAMPING: m->damping = values[i]; break;
-        case VR_X0: m->x0 = values[i]; break;
-        case VR_END_TIME: m->end_time = values[i]; break;
+        case VR_FORCE: m->force = values[k++]; break;
+        case VR_FORCE_PARTS:
+            m->force_parts[0] = values[k++];
+            m->force_parts[1] = values[k++];
+            break;
+        case VR_MASS: m->mass = values[k++]; break;
+        case VR_STIFFNESS: m->stiffness = values[k++]; break;
+        case VR_DAMPING: m->damping = values[k++]; break;
+        case VR_X0: m->x0 = values[k++]; break;
+        case VR_END_TIME: m->end_time = values[k++]; break;
         default: UNKNOWN("fmi3SetFloat64", vr[i]);
         }
     }

@@ -1008,6 +1008,60 @@ fn an_fmi3_fmu_runs_on_both_backends_with_every_type_mapped_and_ends_itself_as_f
     assert_eq!(result["time"].as_array().unwrap().last().unwrap(), 2.501);
 }
 
+#[test]
+fn an_fmi3_array_input_and_output_go_whole_through_both_backends() {
+    if crate::skip(crate::Needs::Python) {
+        return;
+    }
+    // SpringDamper3 adds its Float64 array input `force_parts` (2 values)
+    // to `force`: the parts 0.25 and 0.75 N must drive it as a force of
+    // 1 N does, to the bit, and read back as the array they were set to.
+    use harness::fmu::description::VariableType;
+    use harness::fmu::{Group, Outputs, Setup};
+    use harness::scenario::FmuBackend;
+    let w = Workdir::new();
+    let fmu = c_fmu(&w, "SpringDamper3");
+    let md = harness::fmu::archive::read_description(&fmu).unwrap();
+    let vr = |name: &str| md.variable(name).unwrap().value_reference;
+    let setup = |input: &str, values: usize| Setup {
+        fmu: fmu.clone(),
+        instance: "settle".into(),
+        start_time_s: 0.0,
+        values: Vec::new(),
+        inputs: vec![vr(input)],
+        input_values: values,
+        outputs: Outputs {
+            numbers: vec![Group {
+                kind: VariableType::Float64,
+                value_references: vec![vr("x"), vr("v"), vr("force_parts")],
+                values: 4,
+            }],
+            string: Vec::new(),
+        },
+    };
+    let python = python();
+    let timeout = std::time::Duration::from_secs(30);
+    for backend in [FmuBackend::Native, FmuBackend::Fmpy] {
+        let start = |input: &str, values: usize| {
+            harness::fmu::start(backend, &setup(input, values), Some(&python), timeout)
+                .unwrap()
+                .0
+        };
+        let (mut parts, mut whole) = (start("force_parts", 2), start("force", 1));
+        let (mut a, mut b) = ([0.0; 4], [0.0; 4]);
+        for k in 0..2000 {
+            let t = f64::from(k) * 1e-3;
+            parts.step(t, 1e-3, &[0.25, 0.75], &mut a).unwrap();
+            whole.step(t, 1e-3, &[1.0], &mut b).unwrap();
+            assert_eq!(a[..2], b[..2], "{backend:?}, step {k}");
+            assert_eq!(a[2..], [0.25, 0.75], "{backend:?}, step {k}");
+        }
+        // About the static deflection F/k = 0.01 m, the oscillation decayed
+        // to 0.01 e^{−c t/2m} = 0.0037 m by t = 2 s (c = 1 N·s/m, m = 1 kg).
+        assert!((a[0] - 0.01).abs() < 0.0037, "{backend:?}: x = {}", a[0]);
+    }
+}
+
 /// The analytic bouncing ball dropped from `h0` at rest (g, restitution
 /// e), as the C FMU models it: a bounce slower than [`REST_SPEED`] leaves
 /// it resting on the floor. The bounce times in `[0, until]`, the speed
