@@ -37,7 +37,7 @@ macro_rules! number_by_cast {
         }
     )*};
 }
-number_by_cast!(f64, f32, i8, u8, i16, u16, i32, u32, i64, u64);
+number_by_cast!(f32, i8, u8, i16, u16, i32, u32, i64, u64);
 
 impl Number for bool {
     fn to_f64(self) -> f64 {
@@ -52,8 +52,20 @@ trait Read: Send {
     fn read(&mut self, instance: fmi3Instance, out: &mut [f64]) -> (&'static str, fmi3Status);
 }
 
-/// A group of one numeric type or Boolean, got into a buffer of that type
-/// and copied out as f64.
+/// The Float64 group, got straight into the outputs.
+struct Float64s {
+    get: fmi3Get<f64>,
+    vrs: Vec<fmi3ValueReference>,
+}
+
+impl Read for Float64s {
+    fn read(&mut self, instance: fmi3Instance, out: &mut [f64]) -> (&'static str, fmi3Status) {
+        ("fmi3GetFloat64", get(self.get, instance, &self.vrs, out))
+    }
+}
+
+/// A group of another numeric type or Boolean, got into a buffer of that
+/// type and copied out as f64.
 struct Typed<T> {
     name: &'static str,
     get: fmi3Get<T>,
@@ -63,20 +75,31 @@ struct Typed<T> {
 
 impl<T: Number> Read for Typed<T> {
     fn read(&mut self, instance: fmi3Instance, out: &mut [f64]) -> (&'static str, fmi3Status) {
-        // SAFETY: the buffer holds as many values as the variables have.
-        let status = unsafe {
-            (self.get)(
-                instance,
-                self.vrs.as_ptr(),
-                self.vrs.len(),
-                self.buffer.as_mut_ptr(),
-                self.buffer.len(),
-            )
-        };
+        let status = get(self.get, instance, &self.vrs, &mut self.buffer);
         for (x, v) in out.iter_mut().zip(&self.buffer) {
             *x = v.to_f64();
         }
         (self.name, status)
+    }
+}
+
+/// Calls the getter `get` of the variables `vrs` into `values`, which
+/// holds as many values as they have.
+fn get<T>(
+    get: fmi3Get<T>,
+    instance: fmi3Instance,
+    vrs: &[fmi3ValueReference],
+    values: &mut [T],
+) -> fmi3Status {
+    // SAFETY: both buffers live for the call and hold the counts passed.
+    unsafe {
+        get(
+            instance,
+            vrs.as_ptr(),
+            vrs.len(),
+            values.as_mut_ptr(),
+            values.len(),
+        )
     }
 }
 
@@ -103,7 +126,10 @@ fn reader(
     }
     use VariableType as T;
     match kind {
-        T::Float64 => typed::<f64>(library, "fmi3GetFloat64", vrs, values),
+        T::Float64 => Ok(Box::new(Float64s {
+            get: symbol(library, "fmi3GetFloat64")?,
+            vrs,
+        })),
         T::Float32 => typed::<f32>(library, "fmi3GetFloat32", vrs, values),
         T::Int8 => typed::<i8>(library, "fmi3GetInt8", vrs, values),
         T::UInt8 => typed::<u8>(library, "fmi3GetUInt8", vrs, values),
