@@ -46,9 +46,9 @@ use crate::robot::{LinkInertia, Robot};
 /// The scalar the dynamics computes in: `f64` or a `Copy` dual number of
 /// num-dual 0.15 over `f64` (there `DualNum` has no type parameter; its
 /// primitive is the associated type `Primitive`).
-pub trait Scalar: DualNum<Primitive = f64> + Copy {}
+pub trait Scalar: DualNum<Primitive = f64> + Copy + 'static {}
 
-impl<T: DualNum<Primitive = f64> + Copy> Scalar for T {}
+impl<T: DualNum<Primitive = f64> + Copy + 'static> Scalar for T {}
 
 /// A vector of robot constants in the scalar `D`.
 fn vector<D: Scalar>(v: &[f64; 3]) -> Vector3<D> {

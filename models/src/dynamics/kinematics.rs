@@ -102,7 +102,7 @@ impl DhGeometry {
 /// # Panics
 /// If `q` does not have one angle per joint.
 pub fn link_frames<D: Scalar>(robot: &Robot, q: &[D]) -> Vec<Frame<D>> {
-    Workspace::new(robot).link_frames(q).to_vec()
+    super::workspace::cached(robot, |w: &mut Workspace<D>| w.link_frames(q).to_vec())
 }
 
 /// The tool-centre point in the base frame (m): the point `tool_m` given in

@@ -43,7 +43,9 @@ pub fn inverse_dynamics<D: Scalar>(
 ) -> Vec<D> {
     check_dof(robot, &[q, qd, qdd]);
     let mut tau = vec![D::from(0.0); robot.dof()];
-    Workspace::new(robot).inverse_dynamics(q, qd, qdd, gravity_mps2, &mut tau);
+    super::workspace::cached(robot, |w| {
+        w.inverse_dynamics(q, qd, qdd, gravity_mps2, &mut tau);
+    });
     tau
 }
 
@@ -160,6 +162,45 @@ mod tests {
     use crate::robot::presets;
     use nalgebra::{DVector, SVector};
     use num_dual::{DualSVec64, jacobian};
+
+    /// The free function runs on a workspace kept for the thread: calls
+    /// that alternate robots and scalar types, one inside another, each give
+    /// a new workspace's torques to the bit.
+    #[test]
+    fn a_kept_workspace_gives_a_new_ones_torques_for_each_robot_and_scalar() {
+        let robots = [presets::ur16e(), presets::planar_2link()];
+        let mut rng = Lcg(7);
+        for round in 0..6 {
+            let robot = &robots[round % 2];
+            let n = robot.dof();
+            let (q, qd, qdd) = (
+                rng.vector(n, -3.0, 3.0),
+                rng.vector(n, -2.0, 2.0),
+                rng.vector(n, -5.0, 5.0),
+            );
+            let g = &robot.gravity_mps2;
+            let mut fresh = vec![0.0; n];
+            Workspace::new(robot).inverse_dynamics(&q, &qd, &qdd, g, &mut fresh);
+            assert_eq!(inverse_dynamics(robot, &q, &qd, &qdd, g), fresh);
+            let dual = |v: &[f64]| -> Vec<num_dual::Dual64> {
+                v.iter().map(|&x| num_dual::Dual64::new(x, 1.0)).collect()
+            };
+            let (dq, dqd, dqdd) = (dual(&q), dual(&qd), dual(&qdd));
+            let mut fresh = vec![num_dual::Dual64::from_re(0.0); n];
+            Workspace::new(robot).inverse_dynamics(&dq, &dqd, &dqdd, g, &mut fresh);
+            assert_eq!(inverse_dynamics(robot, &dq, &dqd, &dqdd, g), fresh);
+        }
+        // A call inside another for the same robot and scalar.
+        let robot = &robots[0];
+        let q = rng.vector(6, -3.0, 3.0);
+        let outer = super::super::workspace::cached(robot, |_: &mut Workspace<f64>| {
+            inverse_dynamics(robot, &q, &q, &q, &robot.gravity_mps2)
+        });
+        assert_eq!(
+            outer,
+            inverse_dynamics(robot, &q, &q, &q, &robot.gravity_mps2)
+        );
+    }
 
     /// RNEA against Lagrange's equations on seeded random states.
     fn agrees_with_the_lagrangian(robot: &Robot, seed: u64) {

@@ -1,6 +1,9 @@
 //! The robot's constants and the buffers of the dynamics, kept from one
 //! call to the next.
 
+use std::any::Any;
+use std::cell::RefCell;
+
 use nalgebra::{DMatrix, Matrix3, Vector3};
 
 use super::kinematics::DhGeometry;
@@ -124,4 +127,46 @@ impl<D: Scalar> Workspace<D> {
             }
         }
     }
+}
+
+/// How many workspaces a thread keeps for [`cached`] (robots × scalar
+/// types); the one used longest ago goes first.
+const KEPT_WORKSPACES: usize = 16;
+
+thread_local! {
+    /// This thread's workspaces, each with the robot it was made of, most
+    /// recently used last.
+    static KEPT: RefCell<Vec<Box<dyn Any>>> = const { RefCell::new(Vec::new()) };
+}
+
+/// Runs `f` on this thread's workspace of `robot` in the scalar `D`, made
+/// on first use and kept, so that the free functions of
+/// [`crate::dynamics`] — which a planner's derivative passes call over and
+/// over in several scalar types — neither allocate nor work out the
+/// robot's constants at every call. A workspace's buffers are written
+/// before they are read in every call, so a kept one gives the results of
+/// a new one to the bit. The workspace is taken out while `f` runs: a call
+/// inside `f` for the same robot and scalar makes one of its own.
+pub(super) fn cached<D: Scalar, R>(robot: &Robot, f: impl FnOnce(&mut Workspace<D>) -> R) -> R {
+    type Entry<D> = (Robot, Workspace<D>);
+    let kept = KEPT.with_borrow_mut(|kept| {
+        let at = kept.iter().position(|entry| {
+            entry
+                .downcast_ref::<Entry<D>>()
+                .is_some_and(|(of, _)| of == robot)
+        })?;
+        Some(kept.remove(at))
+    });
+    let mut entry = kept.unwrap_or_else(|| Box::new((robot.clone(), Workspace::<D>::new(robot))));
+    let (_, workspace) = entry
+        .downcast_mut::<Entry<D>>()
+        .expect("found or made as an Entry<D>");
+    let result = f(workspace);
+    KEPT.with_borrow_mut(|kept| {
+        if kept.len() == KEPT_WORKSPACES {
+            kept.remove(0);
+        }
+        kept.push(entry);
+    });
+    result
 }

@@ -75,17 +75,15 @@ enum Contact {
 
 impl Workcell {
     /// The finite faces of the workspace box.
-    fn faces(&self) -> Vec<Contact> {
-        let Some(b) = &self.workspace else {
-            return Vec::new();
-        };
-        let lower = (0..3).map(|axis| (axis, b.min_m[axis], -1.0));
-        let upper = (0..3).map(|axis| (axis, b.max_m[axis], 1.0));
-        lower
-            .chain(upper)
+    fn faces(&self) -> impl Iterator<Item = Contact> + '_ {
+        let sides = self.workspace.iter().flat_map(|b| {
+            let lower = (0..3).map(|axis| (axis, b.min_m[axis], -1.0));
+            let upper = (0..3).map(|axis| (axis, b.max_m[axis], 1.0));
+            lower.chain(upper)
+        });
+        sides
             .filter(|(_, bound, _)| bound.is_finite())
             .map(|(axis, bound, side)| Contact::Face { axis, bound, side })
-            .collect()
     }
 
     /// How far from the base origin the centre of robot sphere `s` can
@@ -103,35 +101,35 @@ impl Workcell {
 
     /// The pairs (robot sphere, contact) that some configuration can bring
     /// within the margin: the others can never be active and are no
-    /// constraint.
-    fn pairs(&self) -> Vec<(usize, Contact)> {
-        let faces = self.faces();
-        let mut pairs = Vec::new();
-        for (j, s) in self.robot_spheres.iter().enumerate() {
-            let reach = self.reach_m(s) + s.radius_m + self.margin_m;
-            for (k, o) in self.obstacles.iter().enumerate() {
-                if Vector3::from(o.center_m).norm() - o.radius_m <= reach {
-                    pairs.push((j, Contact::Obstacle(k)));
-                }
-            }
-            for &face in &faces {
-                // The face lies bound·side from the base along its
-                // outward normal.
-                if let Contact::Face { bound, side, .. } = face
-                    && bound * side <= reach
-                {
-                    pairs.push((j, face));
-                }
-            }
-        }
-        pairs
+    /// constraint. Worked out as they are walked (a few flops a pair), not
+    /// kept: the constraints are evaluated in every derivative pass, and
+    /// the fields may change between passes.
+    fn pairs(&self) -> impl Iterator<Item = (usize, Contact)> + '_ {
+        self.robot_spheres
+            .iter()
+            .enumerate()
+            .flat_map(move |(j, s)| {
+                let reach = self.reach_m(s) + s.radius_m + self.margin_m;
+                let obstacles = self
+                    .obstacles
+                    .iter()
+                    .enumerate()
+                    .filter(move |(_, o)| Vector3::from(o.center_m).norm() - o.radius_m <= reach)
+                    .map(|(k, _)| Contact::Obstacle(k));
+                // A face lies bound·side from the base along its outward
+                // normal.
+                let faces = self.faces().filter(move |face| {
+                    matches!(face, Contact::Face { bound, side, .. } if bound * side <= reach)
+                });
+                obstacles.chain(faces).map(move |contact| (j, contact))
+            })
     }
 
     /// The number of constraint values [`Workcell::constraints`] writes:
     /// one per robot sphere and obstacle or finite face of the box that
     /// the sphere can reach.
     pub fn len(&self) -> usize {
-        self.pairs().len()
+        self.pairs().count()
     }
 
     /// Whether there is no constraint.
@@ -182,15 +180,14 @@ impl Workcell {
     /// when they overlap. ∞ with nothing to collide with.
     pub fn clearance_m(&self, q: &[f64]) -> f64 {
         let centers = self.centers(q);
-        let faces = self.faces();
         let mut gap = f64::INFINITY;
         for (c, s) in centers.iter().zip(&self.robot_spheres) {
             for o in &self.obstacles {
                 let d = (c - Vector3::from(o.center_m)).norm();
                 gap = gap.min(d - s.radius_m - o.radius_m);
             }
-            for face in &faces {
-                if let Contact::Face { axis, bound, side } = *face {
+            for face in self.faces() {
+                if let Contact::Face { axis, bound, side } = face {
                     gap = gap.min((bound - c[axis]) * side - s.radius_m);
                 }
             }
@@ -230,7 +227,6 @@ mod tests {
         assert!(reach > 0.8 && reach < 2.0, "reach {reach}");
         let faces: Vec<(usize, f64)> = cell
             .pairs()
-            .into_iter()
             .filter_map(|(_, c)| match c {
                 Contact::Face { axis, side, .. } => Some((axis, side)),
                 Contact::Obstacle(_) => None,
