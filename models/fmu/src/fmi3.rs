@@ -144,6 +144,40 @@ unsafe fn scalars(instance: fmi3Instance, call: &str, n_vr: usize, n_values: usi
     false
 }
 
+/// Reads the scalar variables `vr` with `get` into `values`: FMI 3.0's
+/// getter over [`get_each`], the values counted as the variables.
+unsafe fn get_scalars<T>(
+    instance: fmi3Instance,
+    call: &str,
+    (vr, n_vr): (*const fmi3ValueReference, usize),
+    (values, n_values): (*mut T, usize),
+    get: fn(&Instance, u32) -> Result<T, String>,
+) -> fmi3Status {
+    unsafe {
+        if !scalars(instance, call, n_vr, n_values) {
+            return FMI3_ERROR;
+        }
+        get_each(instance, call, vr, n_vr, values, get)
+    }
+}
+
+/// Writes `values` to the scalar variables `vr` with `set`: FMI 3.0's
+/// setter over [`set_each`].
+unsafe fn set_scalars<T: Copy>(
+    instance: fmi3Instance,
+    call: &str,
+    (vr, n_vr): (*const fmi3ValueReference, usize),
+    (values, n_values): (*const T, usize),
+    set: fn(&mut Instance, u32, T) -> Result<(), String>,
+) -> fmi3Status {
+    unsafe {
+        if !scalars(instance, call, n_vr, n_values) {
+            return FMI3_ERROR;
+        }
+        set_each(instance, call, vr, n_vr, values, set)
+    }
+}
+
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn fmi3GetFloat64(
     instance: fmi3Instance,
@@ -152,12 +186,14 @@ pub unsafe extern "C" fn fmi3GetFloat64(
     values: *mut fmi3Float64,
     n_values: usize,
 ) -> fmi3Status {
-    const CALL: &str = "fmi3GetFloat64";
     unsafe {
-        if !scalars(instance, CALL, n_vr, n_values) {
-            return FMI3_ERROR;
-        }
-        get_each(instance, CALL, vr, n_vr, values, Instance::real)
+        get_scalars(
+            instance,
+            "fmi3GetFloat64",
+            (vr, n_vr),
+            (values, n_values),
+            Instance::real,
+        )
     }
 }
 
@@ -169,12 +205,14 @@ pub unsafe extern "C" fn fmi3SetFloat64(
     values: *const fmi3Float64,
     n_values: usize,
 ) -> fmi3Status {
-    const CALL: &str = "fmi3SetFloat64";
     unsafe {
-        if !scalars(instance, CALL, n_vr, n_values) {
-            return FMI3_ERROR;
-        }
-        set_each(instance, CALL, vr, n_vr, values, Instance::set_real)
+        set_scalars(
+            instance,
+            "fmi3SetFloat64",
+            (vr, n_vr),
+            (values, n_values),
+            Instance::set_real,
+        )
     }
 }
 
@@ -187,14 +225,14 @@ pub unsafe extern "C" fn fmi3GetUInt32(
     values: *mut u32,
     n_values: usize,
 ) -> fmi3Status {
-    const CALL: &str = "fmi3GetUInt32";
     unsafe {
-        if !scalars(instance, CALL, n_vr, n_values) {
-            return FMI3_ERROR;
-        }
-        get_each(instance, CALL, vr, n_vr, values, |i, vr| {
-            i.integer(vr).map(|n| n.unsigned_abs())
-        })
+        get_scalars(
+            instance,
+            "fmi3GetUInt32",
+            (vr, n_vr),
+            (values, n_values),
+            |i, vr| i.integer(vr).map(|n| n.unsigned_abs()),
+        )
     }
 }
 
@@ -207,15 +245,18 @@ pub unsafe extern "C" fn fmi3SetUInt32(
     values: *const u32,
     n_values: usize,
 ) -> fmi3Status {
-    const CALL: &str = "fmi3SetUInt32";
     unsafe {
-        if !scalars(instance, CALL, n_vr, n_values) {
-            return FMI3_ERROR;
-        }
-        set_each(instance, CALL, vr, n_vr, values, |i, vr, n| {
-            let n = i32::try_from(n).map_err(|_| format!("{INTERNAL_STEPS} = {n}: too large"))?;
-            i.set_integer(vr, n)
-        })
+        set_scalars(
+            instance,
+            "fmi3SetUInt32",
+            (vr, n_vr),
+            (values, n_values),
+            |i, vr, n| {
+                let n =
+                    i32::try_from(n).map_err(|_| format!("{INTERNAL_STEPS} = {n}: too large"))?;
+                i.set_integer(vr, n)
+            },
+        )
     }
 }
 
