@@ -15,7 +15,6 @@ use std::panic::{AssertUnwindSafe, catch_unwind};
 use std::path::Path;
 
 use settle_plant::export::INTERNAL_STEPS;
-use settle_plant::fmi2::{FMI2_ERROR, fmi2Status};
 use settle_plant::fmi3::*;
 
 use crate::instance::{Instance, Logger};
@@ -76,7 +75,7 @@ pub unsafe extern "C" fn fmi3InstantiateCoSimulation(
         Err(_) => "settle panicked".to_string(),
     };
     logger().log(
-        FMI2_ERROR,
+        FMI3_ERROR,
         &format!("fmi3InstantiateCoSimulation: {failure}"),
     );
     std::ptr::null_mut()
@@ -129,19 +128,21 @@ pub unsafe extern "C" fn fmi3Reset(instance: fmi3Instance) -> fmi3Status {
     unsafe { with(instance, "fmi3Reset", Instance::reset) }
 }
 
-/// Fails unless there are as many values as (scalar) variables.
-unsafe fn scalars(instance: fmi3Instance, call: &str, n_vr: usize, n_values: usize) -> bool {
-    if n_vr == n_values {
-        return true;
-    }
-    unsafe {
+/// The failure of `call` when there are not as many values as (scalar)
+/// variables, logged; `None` when there are.
+unsafe fn miscounted(
+    instance: fmi3Instance,
+    call: &str,
+    n_vr: usize,
+    n_values: usize,
+) -> Option<fmi3Status> {
+    (n_vr != n_values).then(|| unsafe {
         with(instance, call, |_| {
             Err(format!(
                 "{n_values} values for {n_vr} value references: settle's variables are scalars"
             ))
         })
-    };
-    false
+    })
 }
 
 /// Reads the scalar variables `vr` with `get` into `values`: FMI 3.0's
@@ -154,8 +155,8 @@ unsafe fn get_scalars<T>(
     get: fn(&Instance, u32) -> Result<T, String>,
 ) -> fmi3Status {
     unsafe {
-        if !scalars(instance, call, n_vr, n_values) {
-            return FMI3_ERROR;
+        if let Some(failed) = miscounted(instance, call, n_vr, n_values) {
+            return failed;
         }
         get_each(instance, call, vr, n_vr, values, get)
     }
@@ -171,8 +172,8 @@ unsafe fn set_scalars<T: Copy>(
     set: fn(&mut Instance, u32, T) -> Result<(), String>,
 ) -> fmi3Status {
     unsafe {
-        if !scalars(instance, call, n_vr, n_values) {
-            return FMI3_ERROR;
+        if let Some(failed) = miscounted(instance, call, n_vr, n_values) {
+            return failed;
         }
         set_each(instance, call, vr, n_vr, values, set)
     }
@@ -524,7 +525,7 @@ fn refuse(
         environment,
     };
     logger.log(
-        FMI2_ERROR as fmi2Status,
+        FMI3_ERROR,
         &format!("{call}: settle's FMUs are co-simulation FMUs only"),
     );
     std::ptr::null_mut()
