@@ -1,6 +1,6 @@
 //! Inverse dynamics by the recursive Newton–Euler algorithm.
 
-use nalgebra::Vector3;
+use nalgebra::{Matrix3, Vector3};
 
 use super::{Scalar, Workspace, check_dof, check_lengths, vector};
 use crate::robot::Robot;
@@ -49,6 +49,52 @@ pub fn inverse_dynamics<D: Scalar>(
     tau
 }
 
+/// The acceleration (m/s², base frame) of the tool-centre point — the point
+/// `tool_m` of the last link frame — when the arm moves with q, q̇, q̈:
+/// J(q)q̈ + J̇(q, q̇)q̇ of [`crate::dynamics::tcp_jacobian`], without forming
+/// J or J̇. It is [`tcp_acceleration_in_flange`] turned into the base frame
+/// by the joint rotations, ^0R_n = ^0R_1 ·…· ^{n−1}R_n applied to the vector.
+///
+/// # Panics
+/// If a vector does not have one entry per joint.
+pub fn tcp_acceleration<D: Scalar>(
+    robot: &Robot,
+    q: &[D],
+    qd: &[D],
+    qdd: &[D],
+    tool_m: &[f64; 3],
+) -> Vector3<D> {
+    check_dof(robot, &[q, qd, qdd]);
+    super::workspace::cached(robot, |w| {
+        let mut accel = w.tcp_acceleration_in_flange(q, qd, qdd, tool_m);
+        for transform in w.local.iter().rev() {
+            accel = transform.rotation * accel;
+        }
+        accel
+    })
+}
+
+/// [`tcp_acceleration`] in the axes of the last link frame: the outward
+/// pass of [`inverse_dynamics`] without gravity, carried from the last
+/// link's origin to the tool. A dual number through it costs a few times
+/// the real-valued pass. Its norm is the base frame's; unlike the base
+/// frame's components it does not depend on q₁ at all (a turn of the whole
+/// arm about the first joint's axis does not change the motion seen from
+/// the arm), not even through rounding.
+///
+/// # Panics
+/// If a vector does not have one entry per joint.
+pub fn tcp_acceleration_in_flange<D: Scalar>(
+    robot: &Robot,
+    q: &[D],
+    qd: &[D],
+    qdd: &[D],
+    tool_m: &[f64; 3],
+) -> Vector3<D> {
+    check_dof(robot, &[q, qd, qdd]);
+    super::workspace::cached(robot, |w| w.tcp_acceleration_in_flange(q, qd, qdd, tool_m))
+}
+
 /// What the outward pass leaves for the inward one, per link, in frame i.
 #[derive(Debug, Clone, Copy)]
 pub(super) struct Outward<D: Scalar> {
@@ -85,6 +131,27 @@ impl<D: Scalar> Workspace<D> {
         self.newton_euler(qd, Some(qdd), gravity_mps2, tau);
     }
 
+    /// [`tcp_acceleration_in_flange`].
+    ///
+    /// # Panics
+    /// If a vector does not have one entry per joint.
+    pub fn tcp_acceleration_in_flange(
+        &mut self,
+        q: &[D],
+        qd: &[D],
+        qdd: &[D],
+        tool_m: &[f64; 3],
+    ) -> Vector3<D> {
+        check_lengths(self.dof(), &[qd, qdd]);
+        self.set_configuration(q, false);
+        let mut motion = LinkMotion::base(Vector3::zeros());
+        let links = self.joints.iter().zip(&self.local);
+        for ((joint, transform), (&rate, &rate_dot)) in links.zip(qd.iter().zip(qdd)) {
+            motion = motion.outward(&transform.rotation, &joint.r, rate, rate_dot);
+        }
+        motion.point_acceleration(&vector(tool_m))
+    }
+
     /// The Newton–Euler passes of [`inverse_dynamics`] at the joint
     /// transforms of the last [`Workspace::set_configuration`], q̈ = 0 if
     /// `qdd` is `None` (the bias torques C(q,q̇)q̇ + g(q) under gravity).
@@ -96,27 +163,16 @@ impl<D: Scalar> Workspace<D> {
         tau: &mut [D],
     ) {
         let zero = D::from(0.0);
-        let mut omega = Vector3::<D>::zeros();
-        let mut omega_dot = Vector3::<D>::zeros();
-        let mut accel = -vector::<D>(gravity_mps2);
+        let mut motion = LinkMotion::base(-vector::<D>(gravity_mps2));
         let links = self.joints.iter().zip(&self.local).zip(&mut self.outward);
         for (i, ((joint, transform), out)) in links.enumerate() {
             let (rate, rate_dot) = (qd[i], qdd.map_or(zero, |qdd| qdd[i]));
-            // With z₀ = (0, 0, 1): ω_{i−1} + q̇_i z₀ and
-            // ω̇_{i−1} + q̈_i z₀ + q̇_i ω_{i−1} × z₀, ω × z₀ = (ω_y, −ω_x, 0).
-            let turning = Vector3::new(omega.x, omega.y, omega.z + rate);
-            let turning_dot = Vector3::new(
-                omega_dot.x + omega.y * rate,
-                omega_dot.y - omega.x * rate,
-                omega_dot.z + rate_dot,
-            );
-            let rotation = &transform.rotation;
-            omega_dot = rotation.tr_mul(&turning_dot);
-            omega = rotation.tr_mul(&turning);
-            let (r, c) = (&joint.r, &joint.com);
-            accel = rotation.tr_mul(&accel) + omega_dot.cross(r) + omega.cross(&omega.cross(r));
-            let accel_com = accel + omega_dot.cross(c) + omega.cross(&omega.cross(c));
-            let force = accel_com * joint.mass;
+            motion = motion.outward(&transform.rotation, &joint.r, rate, rate_dot);
+            let LinkMotion {
+                omega, omega_dot, ..
+            } = motion;
+            let c = &joint.com;
+            let force = motion.point_acceleration(c) * joint.mass;
             out.force = force;
             out.moment =
                 c.cross(&force) + joint.inertia * omega_dot + omega.cross(&(joint.inertia * omega));
@@ -137,6 +193,64 @@ impl<D: Scalar> Workspace<D> {
             }
             tau[i] = moment.dot(&joint.axis);
         }
+    }
+}
+
+/// The motion of a link's frame i in its own axes: the angular velocity
+/// ω_i, its rate ω̇_i and the acceleration a_i of the origin o_i, as the
+/// outward pass of [`inverse_dynamics`] carries them.
+#[derive(Debug, Clone, Copy)]
+pub(super) struct LinkMotion<D: Scalar> {
+    omega: Vector3<D>,
+    omega_dot: Vector3<D>,
+    accel: Vector3<D>,
+}
+
+impl<D: Scalar> LinkMotion<D> {
+    /// The base frame, not turning, its origin accelerating by `accel`.
+    pub(super) fn base(accel: Vector3<D>) -> Self {
+        LinkMotion {
+            omega: Vector3::zeros(),
+            omega_dot: Vector3::zeros(),
+            accel,
+        }
+    }
+
+    /// The motion of the next link, turned by ^{i−1}R_i = `rotation` from
+    /// this one, its origin at `r` (frame i, from o_{i−1}), its joint
+    /// moving at q̇_i = `rate`, q̈_i = `rate_dot` (the outward equations of
+    /// [`inverse_dynamics`]).
+    pub(super) fn outward(
+        &self,
+        rotation: &Matrix3<D>,
+        r: &Vector3<D>,
+        rate: D,
+        rate_dot: D,
+    ) -> Self {
+        let (omega, omega_dot) = (&self.omega, &self.omega_dot);
+        // With z₀ = (0, 0, 1): ω_{i−1} + q̇_i z₀ and
+        // ω̇_{i−1} + q̈_i z₀ + q̇_i ω_{i−1} × z₀, ω × z₀ = (ω_y, −ω_x, 0).
+        let turning = Vector3::new(omega.x, omega.y, omega.z + rate);
+        let turning_dot = Vector3::new(
+            omega_dot.x + omega.y * rate,
+            omega_dot.y - omega.x * rate,
+            omega_dot.z + rate_dot,
+        );
+        let omega_dot = rotation.tr_mul(&turning_dot);
+        let omega = rotation.tr_mul(&turning);
+        let accel =
+            rotation.tr_mul(&self.accel) + omega_dot.cross(r) + omega.cross(&omega.cross(r));
+        LinkMotion {
+            omega,
+            omega_dot,
+            accel,
+        }
+    }
+
+    /// The acceleration of the point `p` fixed in the link (its axes):
+    /// a_i + ω̇_i × p + ω_i × (ω_i × p).
+    pub(super) fn point_acceleration(&self, p: &Vector3<D>) -> Vector3<D> {
+        self.accel + self.omega_dot.cross(p) + self.omega.cross(&self.omega.cross(p))
     }
 }
 
@@ -162,6 +276,65 @@ mod tests {
     use crate::robot::presets;
     use nalgebra::{DVector, SVector};
     use num_dual::{DualSVec64, jacobian};
+
+    /// The tool's acceleration is the second time derivative of its
+    /// position along q(t) = q + t q̇ + t²/2 q̈ at t = 0: the ε₁ε₂ part of a
+    /// hyper-dual position at q + (ε₁ + ε₂) q̇ + ε₁ε₂ q̈, forward
+    /// kinematics alone. It is also J q̈ + J̇ q̇ of the geometric Jacobian, J̇
+    /// by a dual number along q̇.
+    #[test]
+    fn the_tool_acceleration_is_the_second_derivative_of_its_position() {
+        // In the flange's axes it is the same vector turned, and the same to
+        // the bit whatever the first joint's angle.
+        use crate::dynamics::{link_frames, tcp_jacobian, tcp_position};
+        use num_dual::{Dual64, HyperDual64};
+        let mut rng = Lcg(23);
+        for robot in [presets::ur16e(), presets::wafer_robot()] {
+            let n = robot.dof();
+            for _ in 0..20 {
+                let (q, qd, qdd) = (
+                    rng.vector(n, -3.0, 3.0),
+                    rng.vector(n, -2.0, 2.0),
+                    rng.vector(n, -5.0, 5.0),
+                );
+                let tool = [
+                    rng.uniform(-0.2, 0.2),
+                    rng.uniform(-0.2, 0.2),
+                    rng.uniform(0.0, 0.3),
+                ];
+                let a = tcp_acceleration(&robot, &q, &qd, &qdd, &tool);
+                let along: Vec<HyperDual64> = (0..n)
+                    .map(|i| HyperDual64::new(q[i], qd[i], qd[i], qdd[i]))
+                    .collect();
+                let taylor = tcp_position(&robot, &along, &tool).map(|p| p.eps1eps2);
+                let moving: Vec<Dual64> = (0..n).map(|i| Dual64::new(q[i], qd[i])).collect();
+                let j = tcp_jacobian(&robot, &moving, &tool);
+                let mut jacobian = Vector3::zeros();
+                for i in 0..n {
+                    for r in 0..3 {
+                        jacobian[r] += (j[(r, i)] * Dual64::new(qd[i], qdd[i])).eps;
+                    }
+                }
+                let scale = 1.0 + taylor.norm();
+                assert!((a - taylor).norm() < 1e-13 * scale, "{a} vs {taylor}");
+                let flange = link_frames(&robot, &q).last().unwrap().rotation;
+                let local = flange * tcp_acceleration_in_flange(&robot, &q, &qd, &qdd, &tool);
+                assert!(
+                    (local - taylor).norm() < 1e-13 * scale,
+                    "{local} vs {taylor}"
+                );
+                let turned: Vec<f64> = (0..n)
+                    .map(|i| q[i] + if i == 0 { 0.7 } else { 0.0 })
+                    .collect();
+                assert_eq!(
+                    tcp_acceleration_in_flange(&robot, &turned, &qd, &qdd, &tool),
+                    tcp_acceleration_in_flange(&robot, &q, &qd, &qdd, &tool),
+                    "the first joint's angle enters"
+                );
+                assert!((a - jacobian).norm() < 1e-13 * scale, "{a} vs {jacobian}");
+            }
+        }
+    }
 
     /// The free function runs on a workspace kept for the thread: calls
     /// that alternate robots and scalar types, one inside another, each give

@@ -23,7 +23,7 @@ use num_dual::Dual;
 
 use super::problem::{Model, PathConstraint};
 use super::workcell::Workcell;
-use crate::dynamics::{Scalar, inverse_dynamics, tcp_jacobian};
+use crate::dynamics::{Scalar, inverse_dynamics, tcp_acceleration, tcp_acceleration_in_flange};
 
 /// (t_f/2)^k in the scalar D.
 fn half_tf_power<D: Scalar>(tf: D, k: i32) -> D {
@@ -163,24 +163,14 @@ impl JerkArm {
     }
 
     /// The tool-centre point's acceleration J(q)q̈ + J̇q̇ (m/s², base frame),
-    /// as the time derivative of the velocity J(q(t))q̇(t) along
-    /// q(t) = q + t q̇, q̇(t) = q̇ + t q̈, taken exactly with a dual number.
-    /// (With ṽ and ã for q̇ and q̈ it is the ζ-derivative (t_f/2)² a.)
+    /// by the outward Newton–Euler pass ([`tcp_acceleration`]). (With ṽ and
+    /// ã for q̇ and q̈ it is the ζ-derivative (t_f/2)² a.)
     ///
     /// # Panics
     /// If the chain has no workcell.
     pub fn tcp_acceleration<D: Scalar>(&self, q: &[D], qd: &[D], qdd: &[D]) -> Vector3<D> {
         let cell = self.workcell.as_ref().expect("a TCP needs a robot");
-        let moving: Vec<Dual<D>> = q.iter().zip(qd).map(|(&q, &v)| Dual::new(q, v)).collect();
-        let jacobian = tcp_jacobian(&cell.robot, &moving, &cell.tool_m);
-        let mut a = Vector3::zeros();
-        for (i, (&v, &w)) in qd.iter().zip(qdd).enumerate() {
-            let rate = Dual::new(v, w);
-            for r in 0..3 {
-                a[r] += (jacobian[(r, i)] * rate).eps;
-            }
-        }
-        a
+        tcp_acceleration(&cell.robot, q, qd, qdd, &cell.tool_m)
     }
 
     /// (t_f/2)²τ and (t_f/2)³τ̇ (ζ-units) at the chain's state (q, ṽ, ã)
@@ -281,8 +271,9 @@ impl Model for JerkArm {
         at += cell.len();
         if let Some(limit) = self.tcp_acceleration_limit_mps2 {
             // ‖a‖ ≤ limit in physical units: r = 1, h = (t_f/2)² a over
-            // (t_f/2)² limit.
-            let a = self.tcp_acceleration(q, qd, qdd);
+            // (t_f/2)² limit, a in the flange's axes (the same norm, and no
+            // dependence on q₁ to differentiate).
+            let a = tcp_acceleration_in_flange(&cell.robot, q, qd, qdd, &cell.tool_m);
             let bound = half_tf_power(tf, 2) * limit;
             values[at] = D::one();
             for (v, a) in values[at + 1..].iter_mut().zip(a.iter()) {

@@ -263,7 +263,7 @@ fn wafer_cases_plan_to_the_readmes_figures() {
         },
         Figures {
             tf_s: 2.551,
-            iterations: Some(38),
+            iterations: Some(41),
             ratios: &[("jerk", 1.001), ("tcp_acceleration", 1.001)],
             clearance_m: 0.0037,
         },
