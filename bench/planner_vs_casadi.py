@@ -2,7 +2,8 @@
 """settle's planner against CasADi + IPOPT on the same transcription.
 
 Usage:
-    python3 bench/planner_vs_casadi.py [--scenario FILE|NAME] [--scenario-bin PATH] [--json]
+    python3 bench/planner_vs_casadi.py [--scenario FILE|NAME] [--scenario-bin PATH]
+                                       [--ipopt-initial-tf S] [--json]
 
 The scenario (default scenarios/plan_wafer_case1.toml; a NAME is looked up as
 scenarios/NAME.toml) must have a `planned` reference and a `[plan]` table.
@@ -30,7 +31,10 @@ Its problem is solved twice:
     - rest at `from` and at `to` (as fixed variables; settle: equality
       rows), t_f in [10⁻³ s, max_tf_s];
     - at every knot: |q^(k)| ≤ limit for velocity, acceleration and jerk,
-      written as −1 ≤ x̃/((t_f/2)^k·limit) ≤ 1; the tool-centre point's
+      written as −1 ≤ x̃/((t_f/2)^k·limit) ≤ 1; |τ| and |τ̇| ≤ their limits
+      as −1 ≤ τ/limit ≤ 1, τ by Newton–Euler written here in CasADi symbols
+      from the robot's DH table and link inertias (the UR16e), τ̇ its
+      directional derivative along (q̇, q̈, q⃛) (ca.jtimes); the tool-centre point's
       ζ-acceleration J(q)ã + J̇(q, ṽ)ṽ no longer than (t_f/2)²·limit; every
       (robot sphere, obstacle sphere) pair and every (robot sphere, finite
       face of the workspace box) pair that settle's reach test keeps, with
@@ -46,7 +50,10 @@ Its problem is solved twice:
     - cost t_f + μ (t_f/2) Σ_k w_k Σ_j (u_kj/s)², the quadrature of
       t_f + μ ∫ Σ_j (u_j/s)² dt;
     - start: settle's straight line in joint space timed by
-      35τ⁴ − 84τ⁵ + 70τ⁶ − 20τ⁷ over the guessed t_f (initial_tf_s), the
+      35τ⁴ − 84τ⁵ + 70τ⁶ − 20τ⁷ over the guessed t_f (initial_tf_s, or
+      --ipopt-initial-tf for IPOPT alone: a plan with several local optima,
+      such as the UR16e's around its obstacle, lets the reader find the
+      one settle reached from another start), the
       ζ-scaled derivatives of that motion at the knots.
     Timed: the wall time of the solver call alone (the expressions and the
     nlpsol object are built beforehand), best of 3 calls from the same start;
@@ -83,7 +90,7 @@ import subprocess
 import sys
 import time
 import tomllib
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 REPO_ROOT = Path(__file__).resolve().parent.parent
@@ -128,13 +135,60 @@ if __name__ == "__main__" and not in_venv():
 import casadi as ca  # noqa: E402
 import numpy as np  # noqa: E402
 
-# Standard DH rows (a_m, alpha_rad, d_m, theta_offset_rad) of the robots this
-# script can plan, as models/src/robot/presets.rs defines them.
+
+
+@dataclass(frozen=True)
+class Link:
+    """A link's mass (kg), centre of mass in its DH frame (m) and inertia
+    tensor elements [Ixx, Iyy, Izz, Ixy, Ixz, Iyz] about it in that frame's
+    axes (kg·m²)."""
+
+    mass: float
+    com: tuple
+    inertia: tuple
+
+    def tensor(self) -> "ca.DM":
+        """The inertia tensor as a 3 × 3 matrix."""
+        xx, yy, zz, xy, xz, yz = self.inertia
+        return ca.DM([[xx, xy, xz], [xy, yy, yz], [xz, yz, zz]])
+
+
+@dataclass(frozen=True)
+class Robot:
+    """Standard DH rows (a_m, alpha_rad, d_m, theta_offset_rad), the links'
+    inertias (None: kinematics only) and gravity (m/s², base frame)."""
+
+    dh: list
+    links: list | None
+    gravity: tuple = (0.0, 0.0, -9.81)
+
+
+# The robots this script can plan, as models/src/robot/presets.rs defines them.
 ROBOTS = {
-    "wafer_robot": [(0.30, 0.0, 0.0, 0.0), (0.30, 0.0, 0.0, 0.0), (0.25, 0.0, 0.0, 0.0)],
+    "wafer_robot": Robot(dh=[(0.30, 0.0, 0.0, 0.0), (0.30, 0.0, 0.0, 0.0), (0.25, 0.0, 0.0, 0.0)], links=None),
+    "ur16e": Robot(
+        dh=[
+            (0.0, np.pi / 2, 0.1807, 0.0),
+            (-0.4784, 0.0, 0.0, 0.0),
+            (-0.36, 0.0, 0.0, 0.0),
+            (0.0, np.pi / 2, 0.17415, 0.0),
+            (0.0, -np.pi / 2, 0.11985, 0.0),
+            (0.0, 0.0, 0.11655, 0.0),
+        ],
+        links=[
+            Link(7.369, (0.0, -0.016, 0.030), (0.03351, 0.03374, 0.02100, 0.00002, -0.00001, 0.00374)),
+            Link(10.450, (0.302, 0.0, 0.160), (0.02796, 0.47558, 0.47635, -0.00010, -0.00720, 0.00003)),
+            Link(4.321, (0.194, 0.0, 0.065), (0.01091, 0.12060, 0.11714, 0.00006, 0.01012, 0.00001)),
+            Link(2.180, (0.0, -0.009, 0.011), (0.00609, 0.00245, 0.00579, -0.00001, 0.0, 0.00083)),
+            Link(2.033, (0.0, 0.018, 0.012), (0.00389, 0.00219, 0.00363, -0.00001, 0.0, -0.00045)),
+            Link(0.907, (0.0, 0.0, -0.044), (0.00117, 0.00118, 0.00084, 0.0, 0.0, 0.0)),
+        ],
+    ),
 }
 # [plan] keys settle supports that this transcription does not.
-UNSUPPORTED = ("position_min_rad", "position_max_rad", "torque_limit_nm", "torque_rate_limit_nm_per_s")
+UNSUPPORTED = ("position_min_rad", "position_max_rad")
+# The torque and torque-rate limits' [plan] keys.
+TORQUE_KEYS = {"torque": "torque_limit_nm", "torque_rate": "torque_rate_limit_nm_per_s"}
 # The limited derivative orders k (scaled by (t_f/2)^k) and their [plan] keys.
 LIMIT_KEYS = {1: "velocity_limit_rad_per_s", 2: "acceleration_limit_rad_per_s2", 3: "jerk_limit_rad_per_s3"}
 
@@ -147,7 +201,7 @@ class ScenarioError(Exception):
 class Task:
     """A scenario's planning problem, as settle's `ArmTask::problem` makes it."""
 
-    dh: list
+    robot: Robot
     tool: np.ndarray
     start: np.ndarray
     goal: np.ndarray
@@ -156,11 +210,17 @@ class Task:
     max_tf: float
     mu: float
     limits: dict
+    torque_limits: dict
     tcp_acceleration_limit: float | None
     margin: float
     workspace: tuple | None
     obstacles: list
     robot_spheres: list
+
+    @property
+    def dh(self) -> list:
+        """The robot's DH rows."""
+        return self.robot.dh
 
     @property
     def dof(self) -> int:
@@ -195,9 +255,13 @@ def read_task(path: Path) -> Task:
     unsupported = [key for key in UNSUPPORTED if key in plan]
     if unsupported:
         raise ScenarioError(f"[plan] {', '.join(unsupported)}: not transcribed here")
+    robot = ROBOTS[plant["robot"]]
+    torque_limits = {k: np.array(plan[key], dtype=float) for k, key in TORQUE_KEYS.items() if key in plan}
+    if torque_limits and robot.links is None:
+        raise ScenarioError(f"torque limits on {plant['robot']}: this script has no inertias for it")
     workspace = plan.get("workspace")
     return Task(
-        dh=ROBOTS[plant["robot"]],
+        robot=robot,
         tool=np.array(plant.get("tool_m", [0.0, 0.0, 0.0]), dtype=float),
         start=np.array(reference["from"], dtype=float),
         goal=np.array(reference["to"], dtype=float),
@@ -206,6 +270,7 @@ def read_task(path: Path) -> Task:
         max_tf=plan.get("max_tf_s", 100.0),
         mu=plan.get("regularization", 0.0),
         limits={k: np.array(plan[key], dtype=float) for k, key in LIMIT_KEYS.items() if key in plan},
+        torque_limits=torque_limits,
         tcp_acceleration_limit=plan.get("tcp_acceleration_limit_mps2"),
         margin=plan.get("collision_margin_m", 0.0),
         workspace=None if workspace is None else (workspace["min_m"], workspace["max_m"]),
@@ -333,21 +398,70 @@ def contact_pairs(task: Task) -> list:
 # --- Kinematics in CasADi symbols (models/src/dynamics/kinematics.rs) -------
 
 
+def dh_rotation(angle, alpha: float):
+    """^{i−1}R_i of standard DH, Rot_z(angle)·Rot_x(α)."""
+    c, s = ca.cos(angle), ca.sin(angle)
+    ca_, sa = np.cos(alpha), np.sin(alpha)
+    return ca.vertcat(ca.horzcat(c, -s * ca_, s * sa), ca.horzcat(s, c * ca_, -c * sa), ca.horzcat(0, sa, ca_))
+
+
 def frame_origins(task: Task, q):
     """The base origin and the origins of DH frames 1…n (standard DH:
     Rot_z(q + offset)·Trans_z(d)·Trans_x(a)·Rot_x(α)), and frame n's rotation."""
     rotation, position = ca.SX.eye(3), ca.SX.zeros(3)
     origins = [position]
     for i, (a, alpha, d, offset) in enumerate(task.dh):
-        c, s = ca.cos(q[i] + offset), ca.sin(q[i] + offset)
-        ca_, sa = np.cos(alpha), np.sin(alpha)
-        local = ca.vertcat(
-            ca.horzcat(c, -s * ca_, s * sa), ca.horzcat(s, c * ca_, -c * sa), ca.horzcat(0, sa, ca_)
-        )
-        position = position + rotation @ ca.vertcat(a * c, a * s, d)
-        rotation = rotation @ local
+        angle = q[i] + offset
+        position = position + rotation @ ca.vertcat(a * ca.cos(angle), a * ca.sin(angle), d)
+        rotation = rotation @ dh_rotation(angle, alpha)
         origins.append(position)
     return origins, rotation
+
+
+# --- Dynamics in CasADi symbols (models/src/dynamics/newton_euler.rs) -------
+
+
+def inverse_dynamics(robot: Robot, q, qd, qdd):
+    """τ = M(q)q̈ + C(q, q̇)q̇ + g(q) by recursive Newton–Euler in the link
+    frames: outward ω_i = Rᵀ(ω_{i−1} + q̇_i z₀), ω̇_i = Rᵀ(ω̇_{i−1} + q̈_i z₀
+    + q̇_i ω_{i−1} × z₀), a_i = Rᵀa_{i−1} + ω̇_i × r_i + ω_i × (ω_i × r_i)
+    from a_0 = −g; inward f_i = R_{i+1}f_{i+1} + m_i a_ci, μ_i =
+    R_{i+1}μ_{i+1} + r_i × f_i + c_i × m_i a_ci + I_i ω̇_i + ω_i × I_iω_i,
+    τ_i = μ_i · Rᵀz₀, with r_i = (a, d sin α, d cos α) from o_{i−1} to o_i."""
+    z0 = ca.DM([0.0, 0.0, 1.0])
+    omega, omega_dot, accel = ca.SX.zeros(3), ca.SX.zeros(3), -ca.DM(robot.gravity)
+    outward = []
+    for i, ((a, alpha, d, offset), link) in enumerate(zip(robot.dh, robot.links, strict=True)):
+        rotation = dh_rotation(q[i] + offset, alpha)
+        r, c, inertia = ca.DM([a, d * np.sin(alpha), d * np.cos(alpha)]), ca.DM(link.com), link.tensor()
+        omega_dot = rotation.T @ (omega_dot + qdd[i] * z0 + qd[i] * ca.cross(omega, z0))
+        omega = rotation.T @ (omega + qd[i] * z0)
+        accel = rotation.T @ accel + ca.cross(omega_dot, r) + ca.cross(omega, ca.cross(omega, r))
+        force = link.mass * (accel + ca.cross(omega_dot, c) + ca.cross(omega, ca.cross(omega, c)))
+        moment = ca.cross(c, force) + inertia @ omega_dot + ca.cross(omega, inertia @ omega)
+        outward.append((rotation, r, force, moment, ca.DM([0.0, np.sin(alpha), np.cos(alpha)])))
+    force, moment, torques = ca.SX.zeros(3), ca.SX.zeros(3), []
+    outer = None
+    for rotation, r, link_force, link_moment, axis in reversed(outward):
+        if outer is None:
+            force = link_force
+            moment = ca.cross(r, force) + link_moment
+        else:
+            force = outer @ force + link_force
+            moment = outer @ moment + ca.cross(r, force) + link_moment
+        torques.append(ca.dot(moment, axis))
+        outer = rotation
+    return ca.vertcat(*reversed(torques))
+
+
+def torque_function(robot: Robot) -> ca.Function:
+    """(q, q̇, q̈, q⃛) ↦ (τ, τ̇): Newton–Euler and its directional derivative
+    along the motion, dτ/dt = ∂τ/∂(q, q̇, q̈)·(q̇, q̈, q⃛)."""
+    n = len(robot.dh)
+    q, qd, qdd, qddd = (ca.SX.sym(name, n) for name in ("q", "qd", "qdd", "qddd"))
+    tau = inverse_dynamics(robot, q, qd, qdd)
+    tau_dot = ca.jtimes(tau, ca.vertcat(q, qd, qdd), ca.vertcat(qd, qdd, qddd))
+    return ca.Function("torque", [q, qd, qdd, qddd], [tau, tau_dot])
 
 
 @dataclass
@@ -360,13 +474,22 @@ class Knot:
     tf: ca.SX
     centers: list
     tcp_acceleration: ca.SX
+    torques: dict
 
     @staticmethod
     def new(task: Task, x, u, tf) -> "Knot":
         """The knot at state x = (q, ṽ, ã), control u = j̃ and t_f: the robot
-        spheres' centres and the TCP's ζ-acceleration J(q)ã + J̇(q, ṽ)ṽ."""
+        spheres' centres, the TCP's ζ-acceleration J(q)ã + J̇(q, ṽ)ṽ and,
+        where limited, the joint torques τ and their rates τ̇ (physical
+        units, arm.rs `torque`): τ by Newton–Euler at q̇ = (2/t_f)ṽ,
+        q̈ = (2/t_f)²ã, and τ̇ = ∂τ/∂q q̇ + ∂τ/∂q̇ q̈ + ∂τ/∂q̈ q⃛ with
+        q⃛ = (2/t_f)³u."""
         n = task.dof
         q, v, a = x[:n], x[n : 2 * n], x[2 * n :]
+        torques = {}
+        if task.torque_limits:
+            tau, tau_dot = torque_function(task.robot)(q, v * (2.0 / tf), a * (2.0 / tf) ** 2, u * (2.0 / tf) ** 3)
+            torques = {k: {"torque": tau, "torque_rate": tau_dot}[k] for k in task.torque_limits}
         origins, rotation = frame_origins(task, q)
         centers = [
             origins[link - 1] + (origins[link] - origins[link - 1]) * along
@@ -375,7 +498,7 @@ class Knot:
         tcp = origins[-1] + rotation @ ca.DM(task.tool)
         jacobian = ca.jacobian(tcp, q)
         acceleration = jacobian @ a + ca.jacobian(jacobian @ v, q) @ v
-        return Knot(v, a, u, tf, centers, acceleration)
+        return Knot(v, a, u, tf, centers, acceleration, torques)
 
     def scaled(self, order: int):
         """The ζ-scaled derivative (t_f/2)^k q^(k) of order k = 1, 2, 3."""
@@ -387,9 +510,11 @@ class Knot:
 
 
 def limit_ratios(task: Task, knot: Knot) -> list:
-    """x̃/((t_f/2)^k·limit) per limited derivative order k, i.e. q^(k)/limit:
-    within [−1, 1] when the limit holds (arm.rs `bounded`)."""
-    return [knot.scaled(k) / (knot.half_tf(k) * ca.DM(limit)) for k, limit in task.limits.items()]
+    """x̃/((t_f/2)^k·limit) per limited derivative order k, i.e. q^(k)/limit,
+    then τ/limit and τ̇/limit where limited: within [−1, 1] when the limit
+    holds (arm.rs `bounded`)."""
+    ratios = [knot.scaled(k) / (knot.half_tf(k) * ca.DM(limit)) for k, limit in task.limits.items()]
+    return ratios + [knot.torques[k] / ca.DM(limit) for k, limit in task.torque_limits.items()]
 
 
 def clearances(task: Task, pairs: list, knot: Knot) -> list:
@@ -702,11 +827,16 @@ def main() -> int:
     parser.add_argument(
         "--scenario-bin", type=Path, default=DEFAULT_SCENARIO_BIN, help="settle's scenario binary"
     )
+    parser.add_argument(
+        "--ipopt-initial-tf", type=float, help="IPOPT's guessed t_f (s) instead of the scenario's initial_tf_s"
+    )
     parser.add_argument("--json", action="store_true", help="print one JSON object")
     args = parser.parse_args()
     try:
         scenario = resolve_scenario(args.scenario)
         task = read_task(scenario)
+        if args.ipopt_initial_tf is not None:
+            task = replace(task, initial_tf=args.ipopt_initial_tf)
         casadi = solve_casadi(task)
         settle = solve_settle(args.scenario_bin, scenario)
     except ScenarioError as error:
