@@ -63,7 +63,7 @@ mod tests;
 
 pub use arm::{JerkArm, JointLimits};
 pub use chebyshev::Grid;
-pub use problem::{Bound, Model, PathConstraint, Problem};
+pub use problem::{Bound, Model, Needed, PathConstraint, Problem};
 pub use solver::{
     Guess, PlanOptions, Report, Round, Solution, SolveError, Status, Violations, solve,
 };

@@ -18,10 +18,12 @@
 //! every collocation row nonlinear in (t_f, τ), and the torque rate is the
 //! exact time derivative of τ along the chain.
 
+use std::ops::Range;
+
 use nalgebra::Vector3;
 use num_dual::Dual;
 
-use super::problem::{Model, PathConstraint};
+use super::problem::{Model, Needed, PathConstraint};
 use super::workcell::Workcell;
 use crate::dynamics::{Scalar, inverse_dynamics, tcp_acceleration, tcp_acceleration_in_flange};
 
@@ -77,6 +79,16 @@ impl JointLimits {
         ]
         .into_iter()
         .filter_map(|(what, l)| l.as_deref().map(|l| (what, l)))
+    }
+
+    /// [`JointLimits::present`] with the range of each limit's path values
+    /// (two per joint).
+    fn ranges(&self) -> impl Iterator<Item = (Limited, Range<usize>, &[f64])> {
+        self.present().scan(0, |at, (what, limits)| {
+            let range = *at..*at + 2 * limits.len();
+            *at = range.end;
+            Some((what, range, limits))
+        })
     }
 
     /// The number of path values: two per joint and limit.
@@ -240,36 +252,36 @@ impl Model for JerkArm {
         groups
     }
 
-    fn path<D: Scalar>(&self, x: &[D], u: &[D], tf: D, values: &mut [D]) {
+    fn path<D: Scalar>(&self, x: &[D], u: &[D], tf: D, values: &mut [D], needed: Needed<'_>) {
         let n = self.dof;
         let (q, qd, qdd) = (&x[..n], &x[n..2 * n], &x[2 * n..]);
-        let torque = self
-            .limits
-            .on_torque()
-            .then(|| self.torque(q, qd, qdd, u, tf));
-        let mut at = 0;
-        for (what, limits) in self.limits.present() {
+        let torque_needed = self.limits.ranges().any(|(what, range, _)| {
+            matches!(what, Limited::Torque | Limited::TorqueRate) && needed.any(range)
+        });
+        let torque = torque_needed.then(|| self.torque(q, qd, qdd, u, tf));
+        for (what, range, limits) in self.limits.ranges() {
+            if !needed.any(range.clone()) {
+                continue;
+            }
             let scaled: &[D] = match what {
                 Limited::Derivative(3) => u,
                 Limited::Derivative(k) => &x[k as usize * n..][..n],
-                Limited::Torque => &torque.as_ref().expect("computed when limited").0,
-                Limited::TorqueRate => &torque.as_ref().expect("computed when limited").1,
+                Limited::Torque => &torque.as_ref().expect("computed when needed").0,
+                Limited::TorqueRate => &torque.as_ref().expect("computed when needed").1,
             };
-            bounded(
-                scaled,
-                tf,
-                what.order(),
-                limits,
-                &mut values[at..at + 2 * n],
-            );
-            at += 2 * n;
+            bounded(scaled, tf, what.order(), limits, &mut values[range]);
         }
         let Some(cell) = &self.workcell else {
             return;
         };
-        cell.constraints(q, &mut values[at..at + cell.len()]);
-        at += cell.len();
-        if let Some(limit) = self.tcp_acceleration_limit_mps2 {
+        let collisions = self.limits.len()..self.limits.len() + cell.len();
+        if needed.any(collisions.clone()) {
+            cell.constraints(q, &mut values[collisions.clone()]);
+        }
+        let at = collisions.end;
+        if let Some(limit) = self.tcp_acceleration_limit_mps2
+            && needed.any(at..at + 4)
+        {
             // ‖a‖ ≤ limit in physical units: r = 1, h = (t_f/2)² a over
             // (t_f/2)² limit, a in the flange's axes (the same norm, and no
             // dependence on q₁ to differentiate).

@@ -3,6 +3,8 @@
 //! boundary conditions, path constraints and the cost t_f + μ∫‖u‖² dt
 //! ([`Problem`]).
 
+use std::ops::Range;
+
 use crate::dynamics::Scalar;
 
 pub use crate::nlp::Bound;
@@ -48,6 +50,27 @@ impl PathConstraint {
     }
 }
 
+/// Which of a model's path values a caller reads: all, or those whose flag
+/// is set. A pass of hyper-dual numbers along two variables reads only the
+/// values that depend on both; a model skips what no read value needs.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Needed<'a> {
+    /// Every value.
+    All,
+    /// The values whose flag is set (one flag per value).
+    Only(&'a [bool]),
+}
+
+impl Needed<'_> {
+    /// Whether any of the values `range` is read.
+    pub fn any(self, range: Range<usize>) -> bool {
+        match self {
+            Needed::All => true,
+            Needed::Only(flags) => flags[range].iter().any(|&f| f),
+        }
+    }
+}
+
 /// The dynamical system of an optimal-control problem and its path
 /// constraints (seed eq. 5.2–5.3), every function generic over the scalar
 /// so that dual numbers give their exact Jacobians (seed §5.3, "Automatic
@@ -79,9 +102,10 @@ pub trait Model: Sync {
         Vec::new()
     }
     /// The path-constraint values at (x, u, t_f) into `values`, as
-    /// [`Model::path_constraints`] lays them out.
-    fn path<D: Scalar>(&self, x: &[D], u: &[D], tf: D, values: &mut [D]) {
-        let _ = (x, u, tf);
+    /// [`Model::path_constraints`] lays them out: those `needed`, at least
+    /// (a value not needed may be left as it was).
+    fn path<D: Scalar>(&self, x: &[D], u: &[D], tf: D, values: &mut [D], needed: Needed<'_>) {
+        let _ = (x, u, tf, needed);
         debug_assert!(
             values.is_empty(),
             "a model with path constraints writes them"

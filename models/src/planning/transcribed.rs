@@ -21,7 +21,7 @@
 use num_dual::HyperDual64;
 use rayon::prelude::*;
 
-use super::problem::{Model, PathConstraint};
+use super::problem::{Model, Needed, PathConstraint};
 use super::transcription::{Transcription, knot_jacobian};
 use crate::dynamics::Scalar;
 use crate::nlp::{Bound, Nlp};
@@ -56,6 +56,19 @@ pub(super) struct Transcribed<'t, 'p, M: Model> {
     /// The entries (a, b ≤ a) of a knot's Hessian block that are not zero
     /// (the same at every knot).
     pairs: Vec<(usize, usize)>,
+    /// Per entry of `pairs`, the path constraints its pass evaluates.
+    needs: Vec<Needs>,
+}
+
+/// The path-constraint groups whose second derivative along a pair (a, b)
+/// can be non-zero — those that depend on both w_a and w_b — and their
+/// values, a flag per value as [`Needed::Only`] reads them. A group that
+/// does not depend on w_a has no ε₁ part in the pass, so leaving it out
+/// changes no entry.
+#[derive(Debug, Clone)]
+struct Needs {
+    groups: Vec<bool>,
+    values: Vec<bool>,
 }
 
 impl<'t, 'p, M: Model> Transcribed<'t, 'p, M> {
@@ -64,9 +77,65 @@ impl<'t, 'p, M: Model> Transcribed<'t, 'p, M> {
             t,
             margins,
             pairs: Vec::new(),
+            needs: Vec::new(),
         };
         nlp.pairs = nlp.nonzero_pairs();
+        nlp.needs = nlp.pair_needs();
         nlp
+    }
+
+    /// Two generic points w at which [`Self::nonzero_pairs`] and
+    /// [`Self::dependencies`] probe a knot's functions.
+    fn probe_points(&self) -> [Vec<f64>; 2] {
+        [0.4, 2.1].map(|phase| {
+            (0..self.width())
+                .map(|j| 1.0 + 0.3 * (1.7 * j as f64 + phase).sin())
+                .collect()
+        })
+    }
+
+    /// Per path-constraint group, the variables of w it depends on: those
+    /// of a non-zero entry of its Jacobian row at either probe point (a
+    /// first derivative exactly zero at a generic point is zero
+    /// everywhere: the knot functions read the same variables at every
+    /// point).
+    fn dependencies(&self) -> Vec<Vec<bool>> {
+        let (d, n, groups) = (self.width(), self.t.n, self.t.groups.len());
+        let mut depends = vec![vec![false; d]; groups];
+        let (mut values, mut jacobian) = (vec![0.0; n + groups], vec![0.0; (n + groups) * d]);
+        for w in self.probe_points() {
+            knot_jacobian(
+                |w, out| self.knot_rows(w, out, None),
+                &w,
+                &mut values,
+                &mut jacobian,
+            );
+            for (on, row) in depends.iter_mut().zip(jacobian[n * d..].chunks(d)) {
+                for (on, entry) in on.iter_mut().zip(row) {
+                    *on |= *entry != 0.0;
+                }
+            }
+        }
+        depends
+    }
+
+    /// The [`Needs`] of each entry of `pairs`.
+    fn pair_needs(&self) -> Vec<Needs> {
+        let depends = self.dependencies();
+        self.pairs
+            .iter()
+            .map(|&(a, b)| {
+                let groups: Vec<bool> = depends.iter().map(|on| on[a] && on[b]).collect();
+                let values = self
+                    .t
+                    .groups
+                    .iter()
+                    .zip(&groups)
+                    .flat_map(|(group, &need)| std::iter::repeat_n(need, group.len()))
+                    .collect();
+                Needs { groups, values }
+            })
+            .collect()
     }
 
     /// The entries of a knot's Hessian block that are not zero, found by
@@ -94,12 +163,9 @@ impl<'t, 'p, M: Model> Transcribed<'t, 'p, M> {
             })
             .collect();
         let mut nonzero = vec![false; all.len()];
-        for phase in [0.4, 2.1] {
-            let w: Vec<f64> = (0..d)
-                .map(|j| 1.0 + 0.3 * (1.7 * j as f64 + phase).sin())
-                .collect();
+        for w in self.probe_points() {
             let mut values = vec![0.0; all.len()];
-            self.knot_hessian(0, &w, 1.0, &lambda, &all, &mut values);
+            self.knot_hessian(0, &w, 1.0, &lambda, &all, None, &mut values);
             for (keep, v) in nonzero.iter_mut().zip(&values) {
                 *keep |= *v != 0.0;
             }
@@ -135,14 +201,20 @@ impl<'t, 'p, M: Model> Transcribed<'t, 'p, M> {
         self.t.knots * self.t.n + self.boundary_rows().len()
     }
 
-    /// A knot's rows [G(w); one value per path-constraint group] of w.
-    fn knot_rows<D: Scalar>(&self, w: &[D], out: &mut [D]) {
+    /// A knot's rows [G(w); one value per path-constraint group] of w: the
+    /// groups `needs` names, or all (a group not needed keeps its value).
+    fn knot_rows<D: Scalar>(&self, w: &[D], out: &mut [D], needs: Option<&Needs>) {
         let (n, p) = (self.t.n, self.t.p);
         let mut values = vec![w[0] * 0.0; n + p];
-        self.t.knot_functions(w, &mut values);
+        let needed = needs.map_or(Needed::All, |needs| Needed::Only(&needs.values));
+        self.t.knot_functions(w, &mut values, needed);
         out[..n].copy_from_slice(&values[..n]);
         let mut at = n;
         for (g, (group, margin)) in self.t.groups.iter().zip(&self.margins.path).enumerate() {
+            if needs.is_some_and(|needs| !needs.groups[g]) {
+                at += group.len();
+                continue;
+            }
             let v = &values[at..at + group.len()];
             out[n + g] = match group {
                 PathConstraint::NonPositive => v[0] + *margin,
@@ -174,7 +246,10 @@ impl<'t, 'p, M: Model> Transcribed<'t, 'p, M> {
     /// being the ε₁ε₂ part. Scalar hyper-duals are plain `Copy` values; measured
     /// on the bundled plans they take less time per Hessian than vector
     /// hyper-duals over chunks of directions, whose derivative matrices are
-    /// moved in memory at every operation.
+    /// moved in memory at every operation. With `needs` (one per pair) a
+    /// pass evaluates only the path constraints that depend on both its
+    /// variables; without, all of them.
+    #[allow(clippy::too_many_arguments)]
     fn knot_hessian(
         &self,
         k: usize,
@@ -182,19 +257,23 @@ impl<'t, 'p, M: Model> Transcribed<'t, 'p, M> {
         sigma: f64,
         lambda: &[f64],
         pairs: &[(usize, usize)],
+        needs: Option<&[Needs]>,
         out: &mut [f64],
     ) {
+        let n = self.t.n;
         let mut input: Vec<HyperDual64> = w.iter().map(|&v| HyperDual64::from_re(v)).collect();
         let mut values = vec![HyperDual64::from_re(0.0); lambda.len()];
-        for (&(a, b), entry) in pairs.iter().zip(out) {
+        for (p, (&(a, b), entry)) in pairs.iter().zip(out).enumerate() {
             for (j, v) in input.iter_mut().enumerate() {
                 let along = |direction: usize| if j == direction { 1.0 } else { 0.0 };
                 *v = HyperDual64::new(w[j], along(a), along(b), 0.0);
             }
-            self.knot_rows(&input, &mut values);
+            let need = needs.map(|needs| &needs[p]);
+            self.knot_rows(&input, &mut values, need);
             let mut l = self.knot_cost(k, &input) * sigma;
-            for (v, y) in values.iter().zip(lambda) {
-                if *y != 0.0 {
+            for (r, (v, y)) in values.iter().zip(lambda).enumerate() {
+                let read = r < n || need.is_none_or(|need| need.groups[r - n]);
+                if *y != 0.0 && read {
                     l += *v * *y;
                 }
             }
@@ -265,7 +344,7 @@ impl<M: Model> Nlp for Transcribed<'_, '_, M> {
         let mut rows = vec![0.0; n + groups];
         let path = self.path_start();
         for k in 0..t.knots {
-            self.knot_rows(&t.knot(z, k), &mut rows);
+            self.knot_rows(&t.knot(z, k), &mut rows, None);
             for i in 0..n {
                 let dx: f64 = (0..t.knots).map(|l| dm[(k, l)] * z[t.x(l, i)]).sum();
                 values[k * n + i] = (dx - rows[i]) / t.problem.state_scales[i];
@@ -313,7 +392,7 @@ impl<M: Model> Nlp for Transcribed<'_, '_, M> {
             .for_each(|(k, jacobian)| {
                 let mut row_values = vec![0.0; rows];
                 knot_jacobian(
-                    |w, out| self.knot_rows(w, out),
+                    |w, out| self.knot_rows(w, out, None),
                     &t.knot(z, k),
                     &mut row_values,
                     jacobian,
@@ -377,7 +456,8 @@ impl<M: Model> Nlp for Transcribed<'_, '_, M> {
                     })
                     .collect();
                 lambda.extend_from_slice(&y[path + k * groups..][..groups]);
-                self.knot_hessian(k, &t.knot(z, k), sigma, &lambda, &self.pairs, out);
+                let needs = Some(self.needs.as_slice());
+                self.knot_hessian(k, &t.knot(z, k), sigma, &lambda, &self.pairs, needs, out);
             });
     }
 }
@@ -385,8 +465,8 @@ impl<M: Model> Nlp for Transcribed<'_, '_, M> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::planning::Guess;
     use crate::planning::examples::{self, Example};
+    use crate::planning::{Guess, JerkArm, Problem};
 
     /// ∇f + Jᵀy at z.
     fn lagrangian_gradient(nlp: &dyn Nlp, z: &[f64], y: &[f64]) -> Vec<f64> {
@@ -401,16 +481,16 @@ mod tests {
         g
     }
 
-    /// The largest difference between the exact Hessian of the Lagrangian
-    /// and central differences of its exact gradient, relative to the
-    /// Hessian's largest entry, at a perturbed straight-line guess with
-    /// multipliers of both signs.
-    fn hessian_error(example: &Example) -> f64 {
-        let problem = example
+    /// The problem of `example`.
+    fn problem_of(example: &Example) -> Problem<JerkArm> {
+        example
             .task
             .problem(&example.robot, example.tool_m, &example.from, &example.to)
-            .unwrap();
-        let t = Transcription::new(&problem);
+            .unwrap()
+    }
+
+    /// The straight-line guess of `t`, perturbed off its symmetries.
+    fn perturbed_guess(t: &Transcription<'_, JerkArm>, example: &Example) -> Vec<f64> {
         let mut z = t
             .initial(Guess::StraightLine {
                 tf_s: example.task.initial_tf_s,
@@ -419,6 +499,17 @@ mod tests {
         for (i, v) in z.iter_mut().enumerate() {
             *v += 1e-2 * ((i as f64 * 0.7).sin());
         }
+        z
+    }
+
+    /// The largest difference between the exact Hessian of the Lagrangian
+    /// and central differences of its exact gradient, relative to the
+    /// Hessian's largest entry, at a perturbed straight-line guess with
+    /// multipliers of both signs.
+    fn hessian_error(example: &Example) -> f64 {
+        let problem = problem_of(example);
+        let t = Transcription::new(&problem);
+        let z = perturbed_guess(&t, example);
         let margins = Margins::none(t.groups.len(), t.n, t.m);
         let nlp = Transcribed::new(&t, &margins);
         let d = nlp.width();
@@ -463,6 +554,37 @@ mod tests {
             }
         }
         worst / scale
+    }
+
+    /// The passes that evaluate only the path constraints depending on
+    /// both their variables give the entries of the passes that evaluate
+    /// all of them, to the bit, at every knot; and they do leave some out.
+    #[test]
+    fn passes_that_skip_independent_constraints_give_the_full_entries() {
+        for example in [examples::wafer_case(1), examples::ur16e_obstacle()] {
+            let problem = problem_of(&example);
+            let t = Transcription::new(&problem);
+            let z = perturbed_guess(&t, &example);
+            let margins = Margins::none(t.groups.len(), t.n, t.m);
+            let nlp = Transcribed::new(&t, &margins);
+            let rows = t.n + t.groups.len();
+            let lambda: Vec<f64> = (0..rows).map(|r| (r as f64 * 1.3).cos()).collect();
+            let skipped = nlp
+                .needs
+                .iter()
+                .flat_map(|need| &need.groups)
+                .filter(|g| !**g);
+            assert!(skipped.count() > 0, "every pass evaluates every group");
+            for k in 0..t.knots {
+                let w = t.knot(&z, k);
+                let mut full = vec![0.0; nlp.pairs.len()];
+                let mut skipping = full.clone();
+                nlp.knot_hessian(k, &w, 0.7, &lambda, &nlp.pairs, None, &mut full);
+                let needs = Some(nlp.needs.as_slice());
+                nlp.knot_hessian(k, &w, 0.7, &lambda, &nlp.pairs, needs, &mut skipping);
+                assert_eq!(full, skipping, "knot {k}");
+            }
+        }
     }
 
     #[test]

@@ -9,7 +9,7 @@ use nalgebra::{Const, U1};
 use num_dual::DualSVec64;
 
 use super::chebyshev::Grid;
-use super::problem::{Bound, Model, PathConstraint, Problem};
+use super::problem::{Bound, Model, Needed, PathConstraint, Problem};
 use super::solver::{Guess, SolveError, Violations};
 use crate::dynamics::Scalar;
 
@@ -32,14 +32,15 @@ fn combine(l: &[f64], values: &[f64]) -> Vec<f64> {
 pub(super) const CHUNK: usize = 8;
 pub(super) type Chunk = DualSVec64<CHUNK>;
 
-/// A knot's functions [G(x, u, t_f); path(x, u, t_f)] of w = [x; u; t_f].
-fn knot_functions<M: Model, D: Scalar>(model: &M, w: &[D], out: &mut [D]) {
+/// A knot's functions [G(x, u, t_f); path(x, u, t_f)] of w = [x; u; t_f],
+/// the path values those `needed` at least.
+fn knot_functions<M: Model, D: Scalar>(model: &M, w: &[D], out: &mut [D], needed: Needed<'_>) {
     let (n, m) = (model.states(), model.controls());
     let (x, rest) = w.split_at(n);
     let (u, tf) = rest.split_at(m);
     let (rate, path) = out.split_at_mut(n);
     model.rate(x, u, tf[0], rate);
-    model.path(x, u, tf[0], path);
+    model.path(x, u, tf[0], path, needed);
 }
 
 /// The values and the Jacobian (row-major, outputs × inputs) at `w` of a
@@ -122,9 +123,10 @@ impl<'p, M: Model> Transcription<'p, M> {
         }
     }
 
-    /// [G; path] of w = [x; u; t_f] by the problem's model.
-    pub(super) fn knot_functions<D: Scalar>(&self, w: &[D], out: &mut [D]) {
-        knot_functions(&self.problem.model, w, out);
+    /// [G; path] of w = [x; u; t_f] by the problem's model, the path values
+    /// those `needed` at least.
+    pub(super) fn knot_functions<D: Scalar>(&self, w: &[D], out: &mut [D], needed: Needed<'_>) {
+        knot_functions(&self.problem.model, w, out, needed);
     }
 
     /// The index of x_i(T_k) in z.
@@ -242,7 +244,7 @@ impl<'p, M: Model> Transcription<'p, M> {
         let width = self.n + self.p;
         let mut values = vec![0.0; self.knots * width];
         for (k, out) in values.chunks_mut(width).enumerate() {
-            knot_functions(&self.problem.model, &self.knot(z, k), out);
+            knot_functions(&self.problem.model, &self.knot(z, k), out, Needed::All);
         }
         let d = self.grid.differentiation();
         let mut defects = vec![0.0; self.knots * self.n];
@@ -350,7 +352,7 @@ impl<'p, M: Model> Transcription<'p, M> {
             let mut w = x.clone();
             w.extend_from_slice(&u);
             w.push(tf);
-            knot_functions(&pr.model, &w, &mut values);
+            knot_functions(&pr.model, &w, &mut values, Needed::All);
             for i in 0..n {
                 let residual = (xdot[i] - values[i]).abs() / pr.state_scales[i];
                 sampled.worst.dynamics = sampled.worst.dynamics.max(residual);
