@@ -30,6 +30,7 @@ mod energy;
 mod kinematics;
 mod mass_matrix;
 mod newton_euler;
+mod products;
 mod workspace;
 
 pub use energy::{kinetic_energy, potential_energy};

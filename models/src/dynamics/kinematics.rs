@@ -2,6 +2,7 @@
 
 use nalgebra::{Matrix3, Matrix6xX, Vector3};
 
+use super::products::{product, times};
 use super::{Scalar, Workspace, vector};
 use crate::robot::{Dh, Robot};
 
@@ -27,14 +28,14 @@ impl<D: Scalar> Frame<D> {
     /// (R₁, p₁)·(R₂, p₂) = (R₁R₂, p₁ + R₁p₂).
     pub fn compose(&self, inner: &Frame<D>) -> Frame<D> {
         Frame {
-            rotation: self.rotation * inner.rotation,
+            rotation: product(&self.rotation, &inner.rotation),
             position: self.transform_point(&inner.position),
         }
     }
 
     /// A point given in this frame, in the outer frame: R p + o.
     pub fn transform_point(&self, p: &Vector3<D>) -> Vector3<D> {
-        self.rotation * p + self.position
+        times(&self.rotation, p) + self.position
     }
 }
 

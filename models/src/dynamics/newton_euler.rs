@@ -2,6 +2,7 @@
 
 use nalgebra::{Matrix3, Vector3};
 
+use super::products::{cross, times, transpose_times};
 use super::{Scalar, Workspace, check_dof, check_lengths, vector};
 use crate::robot::Robot;
 
@@ -68,7 +69,7 @@ pub fn tcp_acceleration<D: Scalar>(
     super::workspace::cached(robot, |w| {
         let mut accel = w.tcp_acceleration_in_flange(q, qd, qdd, tool_m);
         for transform in w.local.iter().rev() {
-            accel = transform.rotation * accel;
+            accel = times(&transform.rotation, &accel);
         }
         accel
     })
@@ -174,8 +175,9 @@ impl<D: Scalar> Workspace<D> {
             let c = &joint.com;
             let force = motion.point_acceleration(c) * joint.mass;
             out.force = force;
-            out.moment =
-                c.cross(&force) + joint.inertia * omega_dot + omega.cross(&(joint.inertia * omega));
+            out.moment = cross(c, &force)
+                + times(&joint.inertia, &omega_dot)
+                + cross(&omega, &times(&joint.inertia, &omega));
         }
         let mut force = Vector3::<D>::zeros();
         let mut moment = Vector3::<D>::zeros();
@@ -183,12 +185,12 @@ impl<D: Scalar> Workspace<D> {
             let (joint, out) = (&self.joints[i], &self.outward[i]);
             match self.local.get(i + 1) {
                 Some(outer) => {
-                    force = outer.rotation * force + out.force;
-                    moment = outer.rotation * moment + joint.r.cross(&force) + out.moment;
+                    force = times(&outer.rotation, &force) + out.force;
+                    moment = times(&outer.rotation, &moment) + cross(&joint.r, &force) + out.moment;
                 }
                 None => {
                     force = out.force;
-                    moment = joint.r.cross(&force) + out.moment;
+                    moment = cross(&joint.r, &force) + out.moment;
                 }
             }
             tau[i] = moment.dot(&joint.axis);
@@ -236,10 +238,11 @@ impl<D: Scalar> LinkMotion<D> {
             omega_dot.y - omega.x * rate,
             omega_dot.z + rate_dot,
         );
-        let omega_dot = rotation.tr_mul(&turning_dot);
-        let omega = rotation.tr_mul(&turning);
-        let accel =
-            rotation.tr_mul(&self.accel) + omega_dot.cross(r) + omega.cross(&omega.cross(r));
+        let omega_dot = transpose_times(rotation, &turning_dot);
+        let omega = transpose_times(rotation, &turning);
+        let accel = transpose_times(rotation, &self.accel)
+            + cross(&omega_dot, r)
+            + cross(&omega, &cross(&omega, r));
         LinkMotion {
             omega,
             omega_dot,
@@ -250,7 +253,7 @@ impl<D: Scalar> LinkMotion<D> {
     /// The acceleration of the point `p` fixed in the link (its axes):
     /// a_i + ω̇_i × p + ω_i × (ω_i × p).
     pub(super) fn point_acceleration(&self, p: &Vector3<D>) -> Vector3<D> {
-        self.accel + self.omega_dot.cross(p) + self.omega.cross(&self.omega.cross(p))
+        self.accel + cross(&self.omega_dot, p) + cross(&self.omega, &cross(&self.omega, p))
     }
 }
 
