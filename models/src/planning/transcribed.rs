@@ -16,7 +16,9 @@
 //! and the Hessian of the Lagrangian is one d × d block per knot (coupled
 //! through t_f), taken exactly by hyper-dual numbers through the model
 //! (seed §5.3, "Automatic Differentiation"): the path constraints, the
-//! collocation rows of a model whose G is not affine, and the cost.
+//! collocation rows of a model whose G is not affine, and the cost. Each
+//! pass along (w_a, w_b) evaluates only the path constraints that depend
+//! on both (the collisions, on the joint angles alone, in few of them).
 
 use num_dual::HyperDual64;
 use rayon::prelude::*;
@@ -145,7 +147,7 @@ impl<'t, 'p, M: Model> Transcribed<'t, 'p, M> {
     /// where no operation of the model combines w_a and w_b — the knot
     /// functions read the same variables at every point (no branch on a
     /// value changes which); the test against differences of the gradient
-    /// holds the pattern too. On the bundled arms 56 of the 91 pairs (the
+    /// holds the pattern too. On the bundled arms 53 of the 91 pairs (the
     /// wafer robot) and 195 of the 325 (the UR16e) are kept: fewer passes,
     /// and fewer entries in the KKT matrix.
     fn nonzero_pairs(&self) -> Vec<(usize, usize)> {
