@@ -98,12 +98,12 @@ impl<D: Scalar> Workspace<D> {
         let mut first = Vector3::<D>::zeros();
         let mut inertia = Matrix3::<D>::zeros();
         for (i, (frame, joint)) in frames.iter().zip(&self.joints).enumerate().rev() {
-            let p = frame.transform_point(&joint.com);
-            let moment = p * joint.mass;
+            let p = frame.transform_point(&joint.com.map(D::from));
+            let moment = p.map(|p| p * joint.mass);
             mass += joint.mass;
             first += moment;
             // R I Rᵀ + m(|p|²·1 − p pᵀ), symmetric: the upper triangle.
-            let turned = frame.rotation * joint.inertia;
+            let turned = frame.rotation * joint.inertia.map(D::from);
             let spin = moment.dot(&p);
             for c in 0..3 {
                 for r in 0..=c {

@@ -150,7 +150,7 @@ impl<D: Scalar> Workspace<D> {
         for ((joint, transform), (&rate, &rate_dot)) in links.zip(qd.iter().zip(qdd)) {
             motion = motion.outward(&transform.rotation, &joint.r, rate, rate_dot);
         }
-        motion.point_acceleration(&vector(tool_m))
+        motion.point_acceleration(&Vector3::from(*tool_m))
     }
 
     /// The Newton–Euler passes of [`inverse_dynamics`] at the joint
@@ -173,9 +173,10 @@ impl<D: Scalar> Workspace<D> {
                 omega, omega_dot, ..
             } = motion;
             let c = &joint.com;
-            let force = motion.point_acceleration(c) * joint.mass;
+            let force = motion.point_acceleration(c).map(|a| a * joint.mass);
             out.force = force;
-            out.moment = cross(c, &force)
+            // c × f = −(f × c), c a constant.
+            out.moment = -cross(&force, c)
                 + times(&joint.inertia, &omega_dot)
                 + cross(&omega, &times(&joint.inertia, &omega));
         }
@@ -186,14 +187,15 @@ impl<D: Scalar> Workspace<D> {
             match self.local.get(i + 1) {
                 Some(outer) => {
                     force = times(&outer.rotation, &force) + out.force;
-                    moment = times(&outer.rotation, &moment) + cross(&joint.r, &force) + out.moment;
+                    moment = times(&outer.rotation, &moment) - cross(&force, &joint.r) + out.moment;
                 }
                 None => {
                     force = out.force;
-                    moment = cross(&joint.r, &force) + out.moment;
+                    moment = -cross(&force, &joint.r) + out.moment;
                 }
             }
-            tau[i] = moment.dot(&joint.axis);
+            let axis = &joint.axis;
+            tau[i] = moment.x * axis.x + moment.y * axis.y + moment.z * axis.z;
         }
     }
 }
@@ -225,7 +227,7 @@ impl<D: Scalar> LinkMotion<D> {
     pub(super) fn outward(
         &self,
         rotation: &Matrix3<D>,
-        r: &Vector3<D>,
+        r: &Vector3<f64>,
         rate: D,
         rate_dot: D,
     ) -> Self {
@@ -252,7 +254,7 @@ impl<D: Scalar> LinkMotion<D> {
 
     /// The acceleration of the point `p` fixed in the link (its axes):
     /// a_i + ω̇_i × p + ω_i × (ω_i × p).
-    pub(super) fn point_acceleration(&self, p: &Vector3<D>) -> Vector3<D> {
+    pub(super) fn point_acceleration(&self, p: &Vector3<f64>) -> Vector3<D> {
         self.accel + cross(&self.omega_dot, p) + cross(&self.omega, &cross(&self.omega, p))
     }
 }

@@ -4,15 +4,25 @@
 //! are not inlined and its matrix–vector product computes 1·a·x + 1·y
 //! for every entry: multiplications by one that cost a full product of
 //! dual numbers each. Written out, one product and one sum per term; the
-//! terms are taken in nalgebra's order, so an `f64` result is the same.
+//! terms are taken in nalgebra's order, so the results are nalgebra's.
+//! A factor may be a plain `f64` (a robot's constants): a dual number
+//! times an `f64` scales its parts, a fraction of a product of two dual
+//! numbers, and gives the same value as the product with that constant
+//! as a dual number.
+
+use std::ops::Mul;
 
 use nalgebra::{Matrix3, Vector3};
 
 use super::Scalar;
 
-/// A v.
+/// A v, A of dual numbers or of constants.
 #[inline]
-pub(super) fn times<D: Scalar>(a: &Matrix3<D>, v: &Vector3<D>) -> Vector3<D> {
+pub(super) fn times<D, B>(a: &Matrix3<B>, v: &Vector3<D>) -> Vector3<D>
+where
+    D: Scalar + Mul<B, Output = D>,
+    B: nalgebra::Scalar + Copy,
+{
     combined(|r, c| a[(r, c)], v)
 }
 
@@ -22,10 +32,14 @@ pub(super) fn transpose_times<D: Scalar>(a: &Matrix3<D>, v: &Vector3<D>) -> Vect
     combined(|r, c| a[(c, r)], v)
 }
 
-/// The vector of rows Σ_c entry(r, c) v_c, r = 0, 1, 2.
+/// The vector of rows Σ_c entry(r, c) v_c, r = 0, 1, 2 (each product
+/// v_c·entry, equal to entry·v_c).
 #[inline(always)]
-fn combined<D: Scalar>(entry: impl Fn(usize, usize) -> D, v: &Vector3<D>) -> Vector3<D> {
-    Vector3::from_fn(|r, _| entry(r, 0) * v.x + entry(r, 1) * v.y + entry(r, 2) * v.z)
+fn combined<D, B>(entry: impl Fn(usize, usize) -> B, v: &Vector3<D>) -> Vector3<D>
+where
+    D: Scalar + Mul<B, Output = D>,
+{
+    Vector3::from_fn(|r, _| v.x * entry(r, 0) + v.y * entry(r, 1) + v.z * entry(r, 2))
 }
 
 /// A B.
@@ -35,9 +49,14 @@ pub(super) fn product<D: Scalar>(a: &Matrix3<D>, b: &Matrix3<D>) -> Matrix3<D> {
     Matrix3::from_columns(&columns)
 }
 
-/// a × b.
+/// a × b, b of dual numbers or of constants (for a constant a, a × b is
+/// −(b × a), the same to the bit).
 #[inline]
-pub(super) fn cross<D: Scalar>(a: &Vector3<D>, b: &Vector3<D>) -> Vector3<D> {
+pub(super) fn cross<D, B>(a: &Vector3<D>, b: &Vector3<B>) -> Vector3<D>
+where
+    D: Scalar + Mul<B, Output = D>,
+    B: nalgebra::Scalar + Copy,
+{
     Vector3::new(
         a.y * b.z - a.z * b.y,
         a.z * b.x - a.x * b.z,
@@ -58,7 +77,8 @@ mod tests {
         })
     }
 
-    /// Each product is nalgebra's, to the bit, on hyper-dual numbers.
+    /// Each product is nalgebra's, to the bit, on hyper-dual numbers, and
+    /// with a constant factor nalgebra's with that constant as one.
     #[test]
     fn the_written_out_products_are_nalgebras() {
         let mut rng = Lcg(5);
@@ -69,6 +89,12 @@ mod tests {
             assert_eq!(transpose_times(&a, &v), a.tr_mul(&v));
             assert_eq!(product(&a, &b), a * b);
             assert_eq!(cross(&u, &v), u.cross(&v));
+            let constants = Matrix3::from_fn(|_, _| rng.uniform(-2.0, 2.0));
+            let as_duals = constants.map(HyperDual64::from_re);
+            let c = constants.column(0).into_owned();
+            assert_eq!(times(&constants, &v), as_duals * v);
+            assert_eq!(cross(&u, &c), u.cross(&c.map(HyperDual64::from_re)));
+            assert_eq!(-cross(&u, &c), c.map(HyperDual64::from_re).cross(&u));
         }
     }
 }

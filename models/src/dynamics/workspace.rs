@@ -11,32 +11,33 @@ use super::newton_euler::Outward;
 use super::{Frame, Scalar, check_lengths, inertia_tensor, vector};
 use crate::robot::Robot;
 
-/// What the dynamics needs of one joint and its link, in the scalar `D`,
-/// worked out once from the [`Robot`].
+/// What the dynamics needs of one joint and its link, worked out once from
+/// the [`Robot`]: constants, which enter a product with a dual number as
+/// plain factors (a scaling of each part, not a product of dual numbers).
 #[derive(Debug, Clone, Copy)]
-pub(super) struct JointModel<D: Scalar> {
+pub(super) struct JointModel {
     pub(super) geometry: DhGeometry,
     /// m_i.
-    pub(super) mass: D,
+    pub(super) mass: f64,
     /// The centre of mass c_i in frame i.
-    pub(super) com: Vector3<D>,
+    pub(super) com: Vector3<f64>,
     /// I_i about the centre of mass, in frame i's axes.
-    pub(super) inertia: Matrix3<D>,
+    pub(super) inertia: Matrix3<f64>,
     /// r_i = ^{i−1}R_iᵀ p_i, from o_{i−1} to o_i in frame i: (a, d sin α,
     /// d cos α) whatever q.
-    pub(super) r: Vector3<D>,
+    pub(super) r: Vector3<f64>,
     /// The joint axis z_{i−1} in frame i, ^{i−1}R_iᵀ z₀ = (0, sin α, cos α)
     /// whatever q.
-    pub(super) axis: Vector3<D>,
+    pub(super) axis: Vector3<f64>,
 }
 
-impl<D: Scalar> JointModel<D> {
+impl JointModel {
     fn new(joint: &crate::robot::Joint) -> Self {
         let geometry = DhGeometry::new(&joint.dh);
         let (sa, ca) = (geometry.sin_alpha, geometry.cos_alpha);
         JointModel {
             geometry,
-            mass: D::from(joint.link.mass_kg),
+            mass: joint.link.mass_kg,
             com: vector(&joint.link.com_m),
             inertia: inertia_tensor(&joint.link),
             r: vector(&[geometry.a_m, geometry.d_m * sa, geometry.d_m * ca]),
@@ -58,7 +59,7 @@ impl<D: Scalar> JointModel<D> {
 /// workspace.
 #[derive(Debug, Clone)]
 pub struct Workspace<D: Scalar = f64> {
-    pub(super) joints: Vec<JointModel<D>>,
+    pub(super) joints: Vec<JointModel>,
     /// The robot's gravity (m/s², base frame).
     pub(super) gravity_mps2: [f64; 3],
     /// ^{i−1}T_i at the last q.

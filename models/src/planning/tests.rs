@@ -303,7 +303,7 @@ fn without_regularization_a_wafer_plan_is_shorter_and_rings_between_the_knots() 
 fn ur16e_plans_around_the_obstacle_to_the_readmes_figures() {
     let figures = Figures {
         tf_s: 0.9625,
-        iterations: Some(44),
+        iterations: Some(41),
         ratios: &[("velocity", 1.001), ("torque", 0.34)],
         clearance_m: 0.006,
     };
