@@ -33,6 +33,14 @@ impl<D: Scalar> Frame<D> {
         }
     }
 
+    /// [`Frame::compose`] with a joint's transform.
+    pub(super) fn then(&self, joint: &JointTransform<D>) -> Frame<D> {
+        Frame {
+            rotation: joint.rotation.after(&self.rotation),
+            position: self.transform_point(&joint.position),
+        }
+    }
+
     /// A point given in this frame, in the outer frame: R p + o.
     pub fn transform_point(&self, p: &Vector3<D>) -> Vector3<D> {
         times(&self.rotation, p) + self.position
@@ -49,7 +57,7 @@ impl<D: Scalar> Frame<D> {
 ///     [0     sα      cα  ]          [d   ]
 /// ```
 pub fn dh_transform<D: Scalar>(dh: &Dh, q: D) -> Frame<D> {
-    DhGeometry::new(dh).transform(q)
+    DhGeometry::new(dh).transform(q).frame()
 }
 
 /// A joint's DH parameters with sin α and cos α worked out once: what
@@ -76,24 +84,99 @@ impl DhGeometry {
     }
 
     /// ^{i−1}T_i at angle q, as [`dh_transform`] documents it.
-    pub(super) fn transform<D: Scalar>(&self, q: D) -> Frame<D> {
+    pub(super) fn transform<D: Scalar>(&self, q: D) -> JointTransform<D> {
         let (s, c) = (q + self.theta_offset_rad).sin_cos();
-        let (sa, ca) = (self.sin_alpha, self.cos_alpha);
-        let zero = D::from(0.0);
-        Frame {
-            rotation: Matrix3::new(
+        JointTransform {
+            rotation: JointRotation {
                 c,
-                -s * ca,
-                s * sa,
                 s,
-                c * ca,
-                -c * sa,
-                zero,
-                D::from(sa),
-                D::from(ca),
-            ),
+                sin_alpha: self.sin_alpha,
+                cos_alpha: self.cos_alpha,
+            },
             position: Vector3::new(c * self.a_m, s * self.a_m, D::from(self.d_m)),
         }
+    }
+}
+
+/// A joint's transform ^{i−1}T_i: its rotation in the DH form and the
+/// origin o_i in frame i−1.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(super) struct JointTransform<D: Scalar> {
+    pub(super) rotation: JointRotation<D>,
+    pub(super) position: Vector3<D>,
+}
+
+impl<D: Scalar> JointTransform<D> {
+    /// The transform as a [`Frame`].
+    pub(super) fn frame(&self) -> Frame<D> {
+        Frame {
+            rotation: self.rotation.matrix(),
+            position: self.position,
+        }
+    }
+}
+
+/// A joint's rotation ^{i−1}R_i = Rot_z(θ)·Rot_x(α) by cos θ, sin θ (of
+/// the joint's scalar) and sin α, cos α (constants):
+///
+/// ```text
+/// R = [cθ  −sθ cα   sθ sα]
+///     [sθ   cθ cα  −cθ sα]
+///     [0     sα      cα  ]
+/// ```
+///
+/// Its products are written for that form: R v and Rᵀ v take four products
+/// of the scalar and four scalings by a constant, where a 3 × 3 matrix of
+/// dual numbers takes nine products.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(super) struct JointRotation<D: Scalar> {
+    c: D,
+    s: D,
+    sin_alpha: f64,
+    cos_alpha: f64,
+}
+
+impl<D: Scalar> JointRotation<D> {
+    /// R as a matrix.
+    pub(super) fn matrix(&self) -> Matrix3<D> {
+        let (c, s, sa, ca) = (self.c, self.s, self.sin_alpha, self.cos_alpha);
+        Matrix3::new(
+            c,
+            -s * ca,
+            s * sa,
+            s,
+            c * ca,
+            -c * sa,
+            D::from(0.0),
+            D::from(sa),
+            D::from(ca),
+        )
+    }
+
+    /// R v = (c v₀ − s y, s v₀ + c y, sα v₁ + cα v₂), y = cα v₁ − sα v₂.
+    pub(super) fn times(&self, v: &Vector3<D>) -> Vector3<D> {
+        let (c, s, sa, ca) = (self.c, self.s, self.sin_alpha, self.cos_alpha);
+        let y = v.y * ca - v.z * sa;
+        Vector3::new(c * v.x - s * y, s * v.x + c * y, v.y * sa + v.z * ca)
+    }
+
+    /// Rᵀ v = (c v₀ + s v₁, cα w + sα v₂, cα v₂ − sα w), w = c v₁ − s v₀.
+    pub(super) fn transpose_times(&self, v: &Vector3<D>) -> Vector3<D> {
+        let (c, s, sa, ca) = (self.c, self.s, self.sin_alpha, self.cos_alpha);
+        let w = c * v.y - s * v.x;
+        Vector3::new(c * v.x + s * v.y, w * ca + v.z * sa, v.z * ca - w * sa)
+    }
+
+    /// A R for a matrix A, column by column: A R = [c a₀ + s a₁,
+    /// cα u + sα a₂, cα a₂ − sα u] with u = c a₁ − s a₀ (a_k A's columns).
+    pub(super) fn after(&self, a: &Matrix3<D>) -> Matrix3<D> {
+        let (c, s, sa, ca) = (self.c, self.s, self.sin_alpha, self.cos_alpha);
+        let (a0, a1, a2) = (a.column(0), a.column(1), a.column(2));
+        let first = Vector3::from_fn(|r, _| c * a0[r] + s * a1[r]);
+        let u = Vector3::from_fn(|r, _| c * a1[r] - s * a0[r]);
+        let second = Vector3::from_fn(|r, _| u[r] * ca + a2[r] * sa);
+        let third = Vector3::from_fn(|r, _| a2[r] * ca - u[r] * sa);
+        Matrix3::from_columns(&[first, second, third])
     }
 }
 
@@ -169,6 +252,31 @@ mod tests {
     use crate::robot::presets;
     use nalgebra::SVector;
     use num_dual::{DualSVec64, jacobian};
+    use std::f64::consts::FRAC_PI_2;
+
+    /// A joint rotation's written-out products are those of its matrix,
+    /// within rounding, for every twist of the bundled robots and more.
+    #[test]
+    fn a_joint_rotation_multiplies_as_its_matrix() {
+        let mut rng = Lcg(3);
+        for alpha in [0.0, FRAC_PI_2, -FRAC_PI_2, 0.7, -2.9] {
+            let dh = Dh {
+                a_m: 0.3,
+                alpha_rad: alpha,
+                d_m: 0.1,
+                theta_offset_rad: 0.2,
+            };
+            for _ in 0..20 {
+                let joint = DhGeometry::new(&dh).transform(rng.uniform(-3.0, 3.0));
+                let matrix = joint.rotation.matrix();
+                let v = Vector3::from_vec(rng.vector(3, -2.0, 2.0));
+                let a = Matrix3::from_vec(rng.vector(9, -2.0, 2.0));
+                assert!((joint.rotation.times(&v) - matrix * v).norm() < 1e-14);
+                assert!((joint.rotation.transpose_times(&v) - matrix.tr_mul(&v)).norm() < 1e-14);
+                assert!((joint.rotation.after(&a) - a * matrix).norm() < 1e-14);
+            }
+        }
+    }
 
     #[test]
     fn planar_arm_tip_is_the_sum_of_its_links() {

@@ -1,8 +1,9 @@
 //! Inverse dynamics by the recursive Newton–Euler algorithm.
 
-use nalgebra::{Matrix3, Vector3};
+use nalgebra::Vector3;
 
-use super::products::{cross, times, transpose_times};
+use super::kinematics::JointRotation;
+use super::products::{cross, times};
 use super::{Scalar, Workspace, check_dof, check_lengths, vector};
 use crate::robot::Robot;
 
@@ -69,7 +70,7 @@ pub fn tcp_acceleration<D: Scalar>(
     super::workspace::cached(robot, |w| {
         let mut accel = w.tcp_acceleration_in_flange(q, qd, qdd, tool_m);
         for transform in w.local.iter().rev() {
-            accel = times(&transform.rotation, &accel);
+            accel = transform.rotation.times(&accel);
         }
         accel
     })
@@ -186,8 +187,8 @@ impl<D: Scalar> Workspace<D> {
             let (joint, out) = (&self.joints[i], &self.outward[i]);
             match self.local.get(i + 1) {
                 Some(outer) => {
-                    force = times(&outer.rotation, &force) + out.force;
-                    moment = times(&outer.rotation, &moment) - cross(&force, &joint.r) + out.moment;
+                    force = outer.rotation.times(&force) + out.force;
+                    moment = outer.rotation.times(&moment) - cross(&force, &joint.r) + out.moment;
                 }
                 None => {
                     force = out.force;
@@ -226,7 +227,7 @@ impl<D: Scalar> LinkMotion<D> {
     /// [`inverse_dynamics`]).
     pub(super) fn outward(
         &self,
-        rotation: &Matrix3<D>,
+        rotation: &JointRotation<D>,
         r: &Vector3<f64>,
         rate: D,
         rate_dot: D,
@@ -240,9 +241,9 @@ impl<D: Scalar> LinkMotion<D> {
             omega_dot.y - omega.x * rate,
             omega_dot.z + rate_dot,
         );
-        let omega_dot = transpose_times(rotation, &turning_dot);
-        let omega = transpose_times(rotation, &turning);
-        let accel = transpose_times(rotation, &self.accel)
+        let omega_dot = rotation.transpose_times(&turning_dot);
+        let omega = rotation.transpose_times(&turning);
+        let accel = rotation.transpose_times(&self.accel)
             + cross(&omega_dot, r)
             + cross(&omega, &cross(&omega, r));
         LinkMotion {

@@ -26,12 +26,6 @@ where
     combined(|r, c| a[(r, c)], v)
 }
 
-/// Aᵀ v.
-#[inline]
-pub(super) fn transpose_times<D: Scalar>(a: &Matrix3<D>, v: &Vector3<D>) -> Vector3<D> {
-    combined(|r, c| a[(c, r)], v)
-}
-
 /// The vector of rows Σ_c entry(r, c) v_c, r = 0, 1, 2 (each product
 /// v_c·entry, equal to entry·v_c).
 #[inline(always)]
@@ -86,7 +80,6 @@ mod tests {
             let (a, b) = (matrix(&mut rng), matrix(&mut rng));
             let (u, v) = (b.column(0).into_owned(), b.column(1).into_owned());
             assert_eq!(times(&a, &v), a * v);
-            assert_eq!(transpose_times(&a, &v), a.tr_mul(&v));
             assert_eq!(product(&a, &b), a * b);
             assert_eq!(cross(&u, &v), u.cross(&v));
             let constants = Matrix3::from_fn(|_, _| rng.uniform(-2.0, 2.0));

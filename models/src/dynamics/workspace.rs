@@ -6,7 +6,7 @@ use std::cell::RefCell;
 
 use nalgebra::{DMatrix, Matrix3, Vector3};
 
-use super::kinematics::DhGeometry;
+use super::kinematics::{DhGeometry, JointTransform};
 use super::newton_euler::Outward;
 use super::{Frame, Scalar, check_lengths, inertia_tensor, vector};
 use crate::robot::Robot;
@@ -63,7 +63,7 @@ pub struct Workspace<D: Scalar = f64> {
     /// The robot's gravity (m/s², base frame).
     pub(super) gravity_mps2: [f64; 3],
     /// ^{i−1}T_i at the last q.
-    pub(super) local: Vec<Frame<D>>,
+    pub(super) local: Vec<JointTransform<D>>,
     /// ^0T_i at the last q, once composed.
     pub(super) frames: Vec<Frame<D>>,
     /// Each joint's axis z_{i−1} and moment o_{i−1} × z_{i−1} in the base
@@ -80,10 +80,14 @@ impl<D: Scalar> Workspace<D> {
     /// The workspace of `robot`.
     pub fn new(robot: &Robot) -> Self {
         let n = robot.dof();
+        let joints: Vec<JointModel> = robot.joints.iter().map(JointModel::new).collect();
         Workspace {
-            joints: robot.joints.iter().map(JointModel::new).collect(),
+            local: joints
+                .iter()
+                .map(|joint| joint.geometry.transform(D::from(0.0)))
+                .collect(),
+            joints,
             gravity_mps2: robot.gravity_mps2,
-            local: vec![Frame::identity(); n],
             frames: vec![Frame::identity(); n],
             axes: vec![(Vector3::zeros(), Vector3::zeros()); n],
             outward: vec![Outward::default(); n],
@@ -122,7 +126,7 @@ impl<D: Scalar> Workspace<D> {
             *transform = t;
             if frames {
                 // ^0T_1 is ^0T_1 itself: no product with the identity.
-                let next = pose.map_or(t, |p| p.compose(&t));
+                let next = pose.map_or_else(|| t.frame(), |p| p.then(&t));
                 *frame = next;
                 pose = Some(next);
             }
