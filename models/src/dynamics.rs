@@ -13,7 +13,7 @@
 //!   and the geometric Jacobian.
 //! - [`inverse_dynamics`]: recursive Newton–Euler, τ = M(q)q̈ + C(q,q̇)q̇ + g(q);
 //!   [`coriolis_torque`] and [`gravity_torque`] are its two halves;
-//!   [`tcp_acceleration`] (and [`tcp_acceleration_in_flange`]) is its
+//!   [`tcp_acceleration`] is its
 //!   outward pass carried to the tool.
 //! - [`mass_matrix`]: M(q) by composite rigid bodies; [`forward_dynamics`]
 //!   solves for q̈ by Cholesky.
@@ -38,9 +38,7 @@ pub use kinematics::{
     Frame, dh_transform, link_frames, tcp_jacobian, tcp_position, tool_jacobian, tool_point,
 };
 pub use mass_matrix::{forward_dynamics, mass_matrix};
-pub use newton_euler::{
-    coriolis_torque, gravity_torque, inverse_dynamics, tcp_acceleration, tcp_acceleration_in_flange,
-};
+pub use newton_euler::{Axes, coriolis_torque, gravity_torque, inverse_dynamics, tcp_acceleration};
 pub use workspace::Workspace;
 
 use nalgebra::{Matrix3, Vector3};

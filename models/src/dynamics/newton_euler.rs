@@ -51,11 +51,26 @@ pub fn inverse_dynamics<D: Scalar>(
     tau
 }
 
-/// The acceleration (m/s², base frame) of the tool-centre point — the point
-/// `tool_m` of the last link frame — when the arm moves with q, q̇, q̈:
+/// The axes a vector of the arm is given in.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Axes {
+    /// The base frame's.
+    Base,
+    /// The last link frame's (the flange's).
+    Flange,
+}
+
+/// The acceleration (m/s²) of the tool-centre point — the point `tool_m`
+/// of the last link frame — when the arm moves with q, q̇, q̈:
 /// J(q)q̈ + J̇(q, q̇)q̇ of [`crate::dynamics::tcp_jacobian`], without forming
-/// J or J̇. It is [`tcp_acceleration_in_flange`] turned into the base frame
-/// by the joint rotations, ^0R_n = ^0R_1 ·…· ^{n−1}R_n applied to the vector.
+/// J or J̇. The outward pass of [`inverse_dynamics`] without gravity gives
+/// it in the flange's axes, carried from the last link's origin to the
+/// tool; in the base frame's it is that vector turned by the joint
+/// rotations, ^0R_n = ^0R_1 ·…· ^{n−1}R_n applied to it. A dual number
+/// through it costs a few times the real-valued pass. In the flange's
+/// axes it does not depend on q₁ at all (a turn of the whole arm about the
+/// first joint's axis does not change the motion seen from the arm), not
+/// even through rounding; its norm is the same in both.
 ///
 /// # Panics
 /// If a vector does not have one entry per joint.
@@ -65,36 +80,18 @@ pub fn tcp_acceleration<D: Scalar>(
     qd: &[D],
     qdd: &[D],
     tool_m: &[f64; 3],
+    axes: Axes,
 ) -> Vector3<D> {
     check_dof(robot, &[q, qd, qdd]);
     super::workspace::cached(robot, |w| {
         let mut accel = w.tcp_acceleration_in_flange(q, qd, qdd, tool_m);
-        for transform in w.local.iter().rev() {
-            accel = transform.rotation.times(&accel);
+        if axes == Axes::Base {
+            for transform in w.local.iter().rev() {
+                accel = transform.rotation.times(&accel);
+            }
         }
         accel
     })
-}
-
-/// [`tcp_acceleration`] in the axes of the last link frame: the outward
-/// pass of [`inverse_dynamics`] without gravity, carried from the last
-/// link's origin to the tool. A dual number through it costs a few times
-/// the real-valued pass. Its norm is the base frame's; unlike the base
-/// frame's components it does not depend on q₁ at all (a turn of the whole
-/// arm about the first joint's axis does not change the motion seen from
-/// the arm), not even through rounding.
-///
-/// # Panics
-/// If a vector does not have one entry per joint.
-pub fn tcp_acceleration_in_flange<D: Scalar>(
-    robot: &Robot,
-    q: &[D],
-    qd: &[D],
-    qdd: &[D],
-    tool_m: &[f64; 3],
-) -> Vector3<D> {
-    check_dof(robot, &[q, qd, qdd]);
-    super::workspace::cached(robot, |w| w.tcp_acceleration_in_flange(q, qd, qdd, tool_m))
 }
 
 /// What the outward pass leaves for the inward one, per link, in frame i.
@@ -133,7 +130,7 @@ impl<D: Scalar> Workspace<D> {
         self.newton_euler(qd, Some(qdd), gravity_mps2, tau);
     }
 
-    /// [`tcp_acceleration_in_flange`].
+    /// [`tcp_acceleration`] in the flange's axes.
     ///
     /// # Panics
     /// If a vector does not have one entry per joint.
@@ -308,7 +305,7 @@ mod tests {
                     rng.uniform(-0.2, 0.2),
                     rng.uniform(0.0, 0.3),
                 ];
-                let a = tcp_acceleration(&robot, &q, &qd, &qdd, &tool);
+                let a = tcp_acceleration(&robot, &q, &qd, &qdd, &tool, Axes::Base);
                 let along: Vec<HyperDual64> = (0..n)
                     .map(|i| HyperDual64::new(q[i], qd[i], qd[i], qdd[i]))
                     .collect();
@@ -324,7 +321,7 @@ mod tests {
                 let scale = 1.0 + taylor.norm();
                 assert!((a - taylor).norm() < 1e-13 * scale, "{a} vs {taylor}");
                 let flange = link_frames(&robot, &q).last().unwrap().rotation;
-                let local = flange * tcp_acceleration_in_flange(&robot, &q, &qd, &qdd, &tool);
+                let local = flange * tcp_acceleration(&robot, &q, &qd, &qdd, &tool, Axes::Flange);
                 assert!(
                     (local - taylor).norm() < 1e-13 * scale,
                     "{local} vs {taylor}"
@@ -333,8 +330,8 @@ mod tests {
                     .map(|i| q[i] + if i == 0 { 0.7 } else { 0.0 })
                     .collect();
                 assert_eq!(
-                    tcp_acceleration_in_flange(&robot, &turned, &qd, &qdd, &tool),
-                    tcp_acceleration_in_flange(&robot, &q, &qd, &qdd, &tool),
+                    tcp_acceleration(&robot, &turned, &qd, &qdd, &tool, Axes::Flange),
+                    tcp_acceleration(&robot, &q, &qd, &qdd, &tool, Axes::Flange),
                     "the first joint's angle enters"
                 );
                 assert!((a - jacobian).norm() < 1e-13 * scale, "{a} vs {jacobian}");

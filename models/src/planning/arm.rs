@@ -25,7 +25,7 @@ use num_dual::Dual;
 
 use super::problem::{Model, Needed, PathConstraint};
 use super::workcell::Workcell;
-use crate::dynamics::{Scalar, inverse_dynamics, tcp_acceleration, tcp_acceleration_in_flange};
+use crate::dynamics::{Axes, Scalar, inverse_dynamics, tcp_acceleration};
 
 /// (t_f/2)^k in the scalar D.
 fn half_tf_power<D: Scalar>(tf: D, k: i32) -> D {
@@ -182,7 +182,7 @@ impl JerkArm {
     /// If the chain has no workcell.
     pub fn tcp_acceleration<D: Scalar>(&self, q: &[D], qd: &[D], qdd: &[D]) -> Vector3<D> {
         let cell = self.workcell.as_ref().expect("a TCP needs a robot");
-        tcp_acceleration(&cell.robot, q, qd, qdd, &cell.tool_m)
+        tcp_acceleration(&cell.robot, q, qd, qdd, &cell.tool_m, Axes::Base)
     }
 
     /// (t_f/2)²τ and (t_f/2)³τ̇ (ζ-units) at the chain's state (q, ṽ, ã)
@@ -285,7 +285,7 @@ impl Model for JerkArm {
             // ‖a‖ ≤ limit in physical units: r = 1, h = (t_f/2)² a over
             // (t_f/2)² limit, a in the flange's axes (the same norm, and no
             // dependence on q₁ to differentiate).
-            let a = tcp_acceleration_in_flange(&cell.robot, q, qd, qdd, &cell.tool_m);
+            let a = tcp_acceleration(&cell.robot, q, qd, qdd, &cell.tool_m, Axes::Flange);
             let bound = half_tf_power(tf, 2) * limit;
             values[at] = D::one();
             for (v, a) in values[at + 1..].iter_mut().zip(a.iter()) {
