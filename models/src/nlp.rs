@@ -39,7 +39,7 @@ mod sparse;
 #[cfg(test)]
 mod tests;
 
-pub use ipm::solve;
+pub use ipm::{Solver, solve};
 
 /// lo ≤ value ≤ hi; ±∞ for a side without a bound.
 #[derive(Debug, Clone, Copy, PartialEq)]

@@ -46,11 +46,114 @@ const RESTORED_AGAIN: usize = 10;
 
 /// Solves `nlp` from `start`.
 pub fn solve<N: Nlp>(nlp: &N, start: Start, options: &Options) -> Solution {
-    let mut ipm = match Ipm::new(nlp, options) {
-        Ok(ipm) => ipm,
-        Err(message) => return Ipm::<N>::failure(start, message),
-    };
-    ipm.run(start, &mut |_| false, false, options.max_iterations)
+    Solver::default().solve(nlp, start, options)
+}
+
+/// An interior-point solver that keeps, from one solve to the next, what
+/// depends on the problem's structure alone: a sequence of
+/// problems that differ only in their bounds and functions' values, such
+/// as the planner's refinement rounds, orders and analyses its KKT matrix
+/// once. Each solve gives the result a fresh solver would, to the bit.
+#[derive(Default)]
+pub struct Solver {
+    structure: Option<Structure>,
+}
+
+impl Solver {
+    /// Solves `nlp` from `start`, reusing the last solve's structure when
+    /// `nlp` has the same.
+    pub fn solve<N: Nlp>(&mut self, nlp: &N, start: Start, options: &Options) -> Solution {
+        let reused = self.structure.take();
+        let mut ipm = match Ipm::new(nlp, options, reused) {
+            Ok(ipm) => ipm,
+            Err(message) => return Ipm::<N>::failure(start, message),
+        };
+        let solution = ipm.run(start, &mut |_| false, false, options.max_iterations);
+        self.structure = Some(ipm.structure);
+        solution
+    }
+}
+
+/// What a solve builds from the problem's structure alone: its Jacobian's
+/// and Hessian's patterns, which rows are equalities and inequalities, and
+/// the KKT matrix with its ordering and symbolic factorization.
+pub(super) struct Structure {
+    jacobian_structure: Vec<(usize, usize)>,
+    hessian_structure: Vec<(usize, usize)>,
+    equalities: Vec<usize>,
+    inequalities: Vec<usize>,
+    jacobian: Sparse,
+    hessian: Sparse,
+    kkt: Kkt,
+}
+
+impl Structure {
+    /// The structure of a problem of `layout` with these patterns, checked.
+    fn new(
+        layout: &Layout,
+        jacobian_structure: Vec<(usize, usize)>,
+        hessian_structure: Vec<(usize, usize)>,
+    ) -> Result<Self, String> {
+        let m = layout.rows.len();
+        if let Some(&(r, c)) = jacobian_structure
+            .iter()
+            .find(|&&(r, c)| r >= m || c >= layout.n)
+        {
+            return Err(format!(
+                "Jacobian entry ({r}, {c}) outside {m} × {}",
+                layout.n
+            ));
+        }
+        if let Some(&(r, c)) = hessian_structure
+            .iter()
+            .find(|&&(r, c)| r >= layout.n || c > r)
+        {
+            return Err(format!(
+                "Hessian entry ({r}, {c}) is not in the lower triangle"
+            ));
+        }
+        let jacobian = Sparse::new(m, &jacobian_structure);
+        let hessian = Sparse::new(layout.n, &hessian_structure);
+        let kkt = Kkt::new(
+            layout.n,
+            &hessian,
+            &jacobian,
+            layout.equalities.clone(),
+            layout.inequalities.clone(),
+        )?;
+        Ok(Structure {
+            jacobian_structure,
+            hessian_structure,
+            equalities: layout.equalities.clone(),
+            inequalities: layout.inequalities.clone(),
+            jacobian,
+            hessian,
+            kkt,
+        })
+    }
+
+    /// Factors the KKT matrix at the Hessian's and the Jacobian's
+    /// current values ([`Kkt::factor`]).
+    fn factor(&mut self, sigma_x: &[f64], sigma_s: &[f64], mu: f64) -> Result<f64, String> {
+        self.kkt
+            .factor(&self.hessian, &self.jacobian, sigma_x, sigma_s, mu)
+    }
+
+    /// Whether a problem of `layout` with these patterns has this
+    /// structure.
+    fn fits(
+        &self,
+        layout: &Layout,
+        jacobian_structure: &[(usize, usize)],
+        hessian_structure: &[(usize, usize)],
+    ) -> bool {
+        self.hessian.rows() == layout.n
+            && self.jacobian.rows() == layout.rows.len()
+            && self.equalities == layout.equalities
+            && self.inequalities == layout.inequalities
+            && self.jacobian_structure == jacobian_structure
+            && self.hessian_structure == hessian_structure
+    }
 }
 
 /// The problem's layout: every bounded quantity, x then the slacks.
@@ -182,9 +285,7 @@ pub(super) struct Ipm<'a, N: Nlp> {
     nlp: &'a N,
     options: &'a Options,
     pub(super) layout: Layout,
-    kkt: Kkt,
-    jacobian: Sparse,
-    hessian: Sparse,
+    structure: Structure,
     jacobian_values: Vec<f64>,
     hessian_values: Vec<f64>,
     gradient: Vec<f64>,
@@ -195,46 +296,28 @@ pub(super) struct Ipm<'a, N: Nlp> {
 }
 
 impl<'a, N: Nlp> Ipm<'a, N> {
-    pub(super) fn new(nlp: &'a N, options: &'a Options) -> Result<Self, String> {
+    /// The solver of `nlp`, on `reused` where it has the problem's
+    /// structure (else on a structure built here).
+    pub(super) fn new(
+        nlp: &'a N,
+        options: &'a Options,
+        reused: Option<Structure>,
+    ) -> Result<Self, String> {
         let layout = Layout::new(nlp);
-        let m = layout.rows.len();
         let jacobian_structure = nlp.jacobian_structure();
         let hessian_structure = nlp.hessian_structure();
-        if let Some(&(r, c)) = jacobian_structure
-            .iter()
-            .find(|&&(r, c)| r >= m || c >= layout.n)
-        {
-            return Err(format!(
-                "Jacobian entry ({r}, {c}) outside {m} × {}",
-                layout.n
-            ));
-        }
-        if let Some(&(r, c)) = hessian_structure
-            .iter()
-            .find(|&&(r, c)| r >= layout.n || c > r)
-        {
-            return Err(format!(
-                "Hessian entry ({r}, {c}) is not in the lower triangle"
-            ));
-        }
-        let jacobian = Sparse::new(m, &jacobian_structure);
-        let hessian = Sparse::new(layout.n, &hessian_structure);
-        let kkt = Kkt::new(
-            layout.n,
-            &hessian,
-            &jacobian,
-            layout.equalities.clone(),
-            layout.inequalities.clone(),
-        )?;
+        let mut structure = match reused {
+            Some(s) if s.fits(&layout, &jacobian_structure, &hessian_structure) => s,
+            _ => Structure::new(&layout, jacobian_structure, hessian_structure)?,
+        };
+        structure.kkt.forget_corrections();
         Ok(Ipm {
             nlp,
             options,
-            kkt,
-            jacobian_values: vec![0.0; jacobian_structure.len()],
-            hessian_values: vec![0.0; hessian_structure.len()],
+            jacobian_values: vec![0.0; structure.jacobian_structure.len()],
+            hessian_values: vec![0.0; structure.hessian_structure.len()],
             gradient: vec![0.0; layout.n],
-            jacobian,
-            hessian,
+            structure,
             layout,
             filter: Filter::new(f64::INFINITY),
             mu: options.initial_barrier,
@@ -363,7 +446,7 @@ impl<'a, N: Nlp> Ipm<'a, N> {
     fn differentiate(&mut self, x: &[f64]) {
         self.nlp.gradient(x, &mut self.gradient);
         self.nlp.jacobian(x, &mut self.jacobian_values);
-        self.jacobian.fill(&self.jacobian_values);
+        self.structure.jacobian.fill(&self.jacobian_values);
     }
 
     /// The gradient of the Lagrangian in p: (∇f + J_xᵀ y, −y_d).
@@ -371,7 +454,7 @@ impl<'a, N: Nlp> Ipm<'a, N> {
         let n = self.layout.n;
         let mut g = vec![0.0; self.layout.bounds.len()];
         g[..n].copy_from_slice(&self.gradient);
-        self.jacobian.add_transpose_times(y, &mut g[..n]);
+        self.structure.jacobian.add_transpose_times(y, &mut g[..n]);
         for (j, &r) in self.layout.inequalities.iter().enumerate() {
             g[n + j] = -y[r];
         }
@@ -447,7 +530,9 @@ impl<'a, N: Nlp> Ipm<'a, N> {
     fn rhs(&self, it: &Iterate, rows: &[f64]) -> Rhs {
         let n = self.layout.n;
         let mut g = self.barrier_gradient(&it.p, self.mu);
-        self.jacobian.add_transpose_times(&it.y, &mut g[..n]);
+        self.structure
+            .jacobian
+            .add_transpose_times(&it.y, &mut g[..n]);
         for (j, &r) in self.layout.inequalities.iter().enumerate() {
             g[n + j] -= it.y[r];
         }
@@ -570,17 +655,14 @@ impl<'a, N: Nlp> Ipm<'a, N> {
             self.iterations += 1;
             let x = it.p[..self.layout.n].to_vec();
             self.nlp.hessian(&x, 1.0, &it.y, &mut self.hessian_values);
-            self.hessian.fill(&self.hessian_values);
+            self.structure.hessian.fill(&self.hessian_values);
             let sigma = self.sigma(&it);
             let (sigma_x, sigma_s) = sigma.split_at(self.layout.n);
-            if let Err(message) =
-                self.kkt
-                    .factor(&self.hessian, &self.jacobian, sigma_x, sigma_s, self.mu)
-            {
+            if let Err(message) = self.structure.factor(sigma_x, sigma_s, self.mu) {
                 return self.finish(it, Some(values), Status::Failed(message));
             }
             let rhs = self.rhs(&it, &values.e);
-            let step = self.kkt.solve(&rhs);
+            let step = self.structure.kkt.solve(&rhs);
             let accepted = self.line_search(&it, &values, &rhs, step, tau, theta_min);
             short_steps = match &accepted {
                 Some(a) if a.alpha < SHORT_STEP => short_steps + 1,
@@ -848,7 +930,7 @@ impl<'a, N: Nlp> Ipm<'a, N> {
                 rows: soc.iter().map(|v| -v).collect(),
                 ..rhs.clone()
             };
-            let step = self.kkt.solve(&corrected);
+            let step = self.structure.kkt.solve(&corrected);
             let dp = Self::primal(&step);
             let alpha_soc = self.primal_fraction(&it.p, &dp, tau);
             let p = Self::moved(&it.p, &dp, alpha_soc);

@@ -212,6 +212,12 @@ impl Kkt {
         })
     }
 
+    /// Forgets the last inertia correction, so that a new solve starts as
+    /// on a new matrix.
+    pub(super) fn forget_corrections(&mut self) {
+        self.last_delta_w = 0.0;
+    }
+
     /// Writes the reduced matrix for the given δ_w into `self.matrix`.
     fn assemble(
         &mut self,

@@ -144,7 +144,7 @@ pub(super) fn restore<N: Nlp>(
         initial_barrier: mu,
         ..outer.options().clone()
     };
-    let mut inner = match Ipm::new(&problem, &options) {
+    let mut inner = match Ipm::new(&problem, &options, None) {
         Ok(inner) => inner,
         Err(message) => return Err((Status::Failed(message), 0)),
     };

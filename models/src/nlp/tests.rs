@@ -299,6 +299,51 @@ fn the_reduced_kkt_step_solves_the_full_system_with_slacks() {
     assert!((step.y[0] - dense[6]).abs() < 1e-10);
 }
 
+/// HS071 with its product row at least `0.0` instead of 25: the same
+/// structure, other bounds.
+struct Hs071Product(f64);
+
+impl Small for Hs071Product {
+    fn bounds(&self) -> Vec<Bound> {
+        Hs071.bounds()
+    }
+    fn rows(&self) -> Vec<Bound> {
+        vec![Bound::between(self.0, f64::INFINITY), Bound::equal(40.0)]
+    }
+    fn f<D: Scalar>(&self, x: &[D]) -> D {
+        Hs071.f(x)
+    }
+    fn c<D: Scalar>(&self, x: &[D], out: &mut [D]) {
+        Hs071.c(x, out)
+    }
+}
+
+#[test]
+fn a_reused_solver_gives_each_problem_the_solution_a_fresh_one_gives() {
+    let options = Options::default();
+    let mut solver = Solver::default();
+    let hs071 = |product| Dense::<_, 4>(Hs071Product(product));
+    let start = || cold(vec![1.0, 5.0, 5.0, 1.0]);
+    let first = solver.solve(&hs071(25.0), start(), &options);
+    assert_eq!(first.status, Status::Optimal, "{first:?}");
+    // The same structure with a tighter row: its KKT analysis is reused.
+    let reused = solver.solve(&hs071(26.0), start(), &options);
+    assert_eq!(reused, solve(&hs071(26.0), start(), &options));
+    assert!(
+        reused.objective > first.objective,
+        "the tighter row costs: {} vs {}",
+        reused.objective,
+        first.objective
+    );
+    // Another structure, whose solve corrects the inertia, twice: the
+    // second solve must not start from the first one's correction.
+    let well = Dense::<_, 1>(DoubleWell);
+    for x in [0.1, 0.2] {
+        let reused = solver.solve(&well, cold(vec![x]), &options);
+        assert_eq!(reused, solve(&well, cold(vec![x]), &options));
+    }
+}
+
 /// x² ≤ −1: no point is feasible.
 struct NoFeasiblePoint;
 

@@ -246,13 +246,13 @@ pub fn solve<M: Model>(
     problem.check().map_err(SolveError::Invalid)?;
     let t = Transcription::new(problem);
     let z = t.initial(guess)?;
-    let mut margins = Margins::none(t.groups.len(), t.n, t.m);
+    let mut nlp = Transcribed::new(&t, Margins::none(t.groups.len(), t.n, t.m));
     let mut multipliers = None;
     if let Guess::Previous(previous) = guess
         && previous.grid.len() == t.knots
         && previous.warm.margins.path.len() == t.groups.len()
     {
-        margins = previous.warm.margins.clone();
+        *nlp.margins_mut() = previous.warm.margins.clone();
         multipliers = Some(previous.warm.multipliers.clone());
     }
     let mut ipm = nlp::Options {
@@ -261,6 +261,7 @@ pub fn solve<M: Model>(
         max_iterations: options.max_iterations,
         ..nlp::Options::default()
     };
+    let mut solver = nlp::Solver::default();
     let mut rounds = Vec::new();
     let mut iterations = 0;
     let mut z = z;
@@ -269,8 +270,7 @@ pub fn solve<M: Model>(
             ipm.initial_barrier = WARM_BARRIER;
             ipm.bound_push = WARM_BARRIER;
         }
-        let nlp = Transcribed::new(&t, &margins);
-        let solution = nlp::solve(&nlp, Start { x: z, multipliers }, &ipm);
+        let solution = solver.solve(&nlp, Start { x: z, multipliers }, &ipm);
         iterations += solution.iterations;
         z = solution.x;
         multipliers = Some(solution.multipliers);
@@ -293,6 +293,7 @@ pub fn solve<M: Model>(
         {
             break (status, sampled);
         }
+        let margins = nlp.margins_mut();
         for (margins, excess) in [
             (&mut margins.path, &sampled.groups),
             (&mut margins.states, &sampled.states),
@@ -321,7 +322,7 @@ pub fn solve<M: Model>(
         report,
         warm: Warm {
             multipliers: multipliers.unwrap_or_default(),
-            margins,
+            margins: nlp.margins().clone(),
         },
     })
 }

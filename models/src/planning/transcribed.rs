@@ -54,7 +54,7 @@ impl Margins {
 /// The NLP of a transcription with margins.
 pub(super) struct Transcribed<'t, 'p, M: Model> {
     t: &'t Transcription<'p, M>,
-    margins: &'t Margins,
+    margins: Margins,
     /// The entries (a, b ≤ a) of a knot's Hessian block that are not zero
     /// (the same at every knot).
     pairs: Vec<(usize, usize)>,
@@ -74,7 +74,7 @@ struct Needs {
 }
 
 impl<'t, 'p, M: Model> Transcribed<'t, 'p, M> {
-    pub(super) fn new(t: &'t Transcription<'p, M>, margins: &'t Margins) -> Self {
+    pub(super) fn new(t: &'t Transcription<'p, M>, margins: Margins) -> Self {
         let mut nlp = Transcribed {
             t,
             margins,
@@ -84,6 +84,17 @@ impl<'t, 'p, M: Model> Transcribed<'t, 'p, M> {
         nlp.pairs = nlp.nonzero_pairs();
         nlp.needs = nlp.pair_needs();
         nlp
+    }
+
+    /// The margins, to be moved between solves: the sparsity the probes
+    /// found does not depend on them.
+    pub(super) fn margins_mut(&mut self) -> &mut Margins {
+        &mut self.margins
+    }
+
+    /// The margins.
+    pub(super) fn margins(&self) -> &Margins {
+        &self.margins
     }
 
     /// Two generic points w at which [`Self::nonzero_pairs`] and
@@ -512,8 +523,7 @@ mod tests {
         let problem = problem_of(example);
         let t = Transcription::new(&problem);
         let z = perturbed_guess(&t, example);
-        let margins = Margins::none(t.groups.len(), t.n, t.m);
-        let nlp = Transcribed::new(&t, &margins);
+        let nlp = Transcribed::new(&t, Margins::none(t.groups.len(), t.n, t.m));
         let d = nlp.width();
         eprintln!(
             "{} of {} pairs of a knot's Hessian block kept",
@@ -567,8 +577,7 @@ mod tests {
             let problem = problem_of(&example);
             let t = Transcription::new(&problem);
             let z = perturbed_guess(&t, &example);
-            let margins = Margins::none(t.groups.len(), t.n, t.m);
-            let nlp = Transcribed::new(&t, &margins);
+            let nlp = Transcribed::new(&t, Margins::none(t.groups.len(), t.n, t.m));
             let rows = t.n + t.groups.len();
             let lambda: Vec<f64> = (0..rows).map(|r| (r as f64 * 1.3).cos()).collect();
             let skipped = nlp
