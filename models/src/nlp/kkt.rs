@@ -32,13 +32,22 @@
 //! full matrix has the inertia IPOPT asks for (n + m_d positive,
 //! m_c + m_d negative, none zero) exactly when this one has n positive and
 //! m_c + m_d negative eigenvalues. It is factored by faer's supernodal
-//! LDLᵀ: its AMD ordering and symbolic analysis once per problem, a
-//! numeric factorization per trial δ_w, the inertia read from the signs of
-//! D (the diagonal of each supernode's block). On the planner's KKT
-//! matrices it factors in less than half the time of clarabel's
-//! (simplicial) QDLDL, with a smaller residual. Neither pivots;
-//! δ_c > 0 keeps every trial matrix quasi-definite once δ_w has made the
-//! Hessian block positive definite on the constraints' null space.
+//! LDLᵀ: its AMD ordering and symbolic analysis once per problem
+//! structure (a [`Solver`](super::Solver) keeps them for the next
+//! problem of the same structure), a numeric factorization per trial
+//! δ_w, the inertia read from the signs of D (the diagonal of each
+//! supernode's block). On the planner's KKT matrices it factors in less
+//! than half the time of clarabel's (simplicial) QDLDL, with a smaller
+//! residual. Neither pivots, and without pivoting the factorization is
+//! stable only while the Hessian block W + Σ + δ_w I is itself positive
+//! definite, not merely on the constraints' null space. Near the end of a
+//! planner's solve it is not at δ_w = 0: measured on wafer case 1 at
+//! μ = 2.5·10⁻⁹, pivots from −4·10⁻¹⁰ to 10¹⁴, one or two positive pivots
+//! more than n (which no matrix with D = δ_c I + diag(1/a) ≻ 0 has in exact
+//! arithmetic, In(K) = In(−D) + In(W + Σ + Jᵀ D⁻¹ J)), and a step whose
+//! residual after refinement was a seventh of its right-hand side. The
+//! inertia correction then takes δ_w > 0, which gives a sound
+//! factorization at the price of a linear rate in those last iterations.
 
 use clarabel::algebra::CscMatrix;
 use faer::dyn_stack::{MemBuffer, MemStack, StackReq};
