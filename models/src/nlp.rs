@@ -30,6 +30,11 @@
 //!
 //! The derivatives are the caller's ([`Nlp`]): exact first derivatives
 //! and the Hessian of the Lagrangian σ f + Σ y_r c_r.
+//!
+//! [`solve`] solves one problem. A [`Solver`] solves a sequence: what
+//! depends only on the problem's structure (the patterns, which rows are
+//! equalities, the KKT matrix's ordering and symbolic factorization) is
+//! built for the first and kept for the next of the same structure.
 
 mod filter;
 mod ipm;
