@@ -36,7 +36,10 @@
 //! structure (a [`Solver`](super::Solver) keeps them for the next
 //! problem of the same structure), a numeric factorization per trial
 //! δ_w, the inertia read from the signs of D (the diagonal of each
-//! supernode's block). On the planner's KKT matrices it factors in less
+//! supernode's block). The matrix is assembled in the AMD order, as the
+//! lower triangle the factorization reads, so that no factorization
+//! permutes or transposes it first (faer's own path does both, 4 % of a
+//! plan's time in `perf`). On the planner's KKT matrices it factors in less
 //! than half the time of clarabel's (simplicial) QDLDL, with a smaller
 //! residual. Neither pivots, and without pivoting the factorization is
 //! stable only while the Hessian block W + Σ + δ_w I is itself positive
@@ -114,7 +117,14 @@ pub(super) struct Kkt {
     n: usize,
     equalities: Vec<usize>,
     inequalities: Vec<usize>,
+    /// The lower triangle of the matrix, its unknowns in the fill-reducing
+    /// order, which the factorization keeps.
     matrix: CscMatrix<f64>,
+    /// The position of each unknown in that order.
+    order: Vec<usize>,
+    /// Every stored entry as (row, column, slot) of the unknowns, row ≤
+    /// column, in column order: the order in which [`Kkt::times`] sums.
+    entries: Vec<(usize, usize, usize)>,
     slots: Slots,
     /// The ordering and the supernodal structure of L.
     symbolic: SymbolicCholesky<usize>,
@@ -129,15 +139,72 @@ pub(super) struct Kkt {
     last_delta_w: f64,
 }
 
-/// The upper-triangular pattern of the reduced matrix: a sorted, unique
-/// list of (column, row) with row ≤ column.
-struct Pattern(Vec<(usize, usize)>);
+/// The lower-triangular pattern of the reduced matrix with its unknowns in
+/// a fill-reducing order: unknown i takes position `order[i]`, and the
+/// entries are the sorted, unique (column, row) of those positions with
+/// row ≥ column.
+struct Pattern {
+    entries: Vec<(usize, usize)>,
+    order: Vec<usize>,
+}
 
 impl Pattern {
-    fn position(&self, i: usize, j: usize) -> usize {
-        let key = (i.max(j), i.min(j));
-        self.0.binary_search(&key).expect("in the pattern")
+    /// The pattern of `entries` (pairs of unknowns) in `order`.
+    fn new(entries: &[(usize, usize)], order: Vec<usize>) -> Self {
+        let mut permuted: Vec<(usize, usize)> = entries
+            .iter()
+            .map(|&(i, j)| {
+                let (i, j) = (order[i], order[j]);
+                (i.min(j), i.max(j))
+            })
+            .collect();
+        permuted.sort_unstable();
+        permuted.dedup();
+        Pattern {
+            entries: permuted,
+            order,
+        }
     }
+
+    /// Where the entry of unknowns (i, j) lies among the entries.
+    fn position(&self, i: usize, j: usize) -> usize {
+        let (i, j) = (self.order[i], self.order[j]);
+        let key = (i.min(j), i.max(j));
+        self.entries.binary_search(&key).expect("in the pattern")
+    }
+}
+
+/// The column pointers and row indices of sorted (column, row) entries.
+fn compressed_columns(dim: usize, entries: &[(usize, usize)]) -> (Vec<usize>, Vec<usize>) {
+    let mut colptr = vec![0; dim + 1];
+    for &(column, _) in entries {
+        colptr[column + 1] += 1;
+    }
+    for j in 0..dim {
+        colptr[j + 1] += colptr[j];
+    }
+    (colptr, entries.iter().map(|&(_, row)| row).collect())
+}
+
+/// The fill-reducing (AMD) order of the unknowns of an upper-triangular
+/// pattern: the position each unknown takes.
+fn amd_order(dim: usize, entries: &[(usize, usize)]) -> Result<Vec<usize>, String> {
+    let (colptr, rows) = compressed_columns(dim, entries);
+    let pattern = SymbolicSparseColMatRef::new_checked(dim, dim, &colptr, None, &rows);
+    let symbolic = factorize_symbolic_cholesky(
+        pattern,
+        Side::Upper,
+        SymmetricOrdering::Amd,
+        CholeskySymbolicParams {
+            supernodal_flop_ratio_threshold: SupernodalThreshold::FORCE_SUPERNODAL,
+            ..Default::default()
+        },
+    )
+    .map_err(|e| format!("the KKT matrix's ordering: {e:?}"))?;
+    Ok(match symbolic.perm() {
+        Some(perm) => perm.arrays().1.to_vec(),
+        None => (0..dim).collect(),
+    })
 }
 
 impl Kkt {
@@ -163,7 +230,7 @@ impl Kkt {
         }
         entries.sort_unstable();
         entries.dedup();
-        let pattern = Pattern(entries);
+        let pattern = Pattern::new(&entries, amd_order(dim, &entries)?);
         let slots = Slots {
             hessian: (0..hessian.rows())
                 .flat_map(|r| hessian.row(r).0.iter().map(move |&c| (r, c)))
@@ -183,25 +250,25 @@ impl Kkt {
             x_diagonal: (0..n).map(|i| pattern.position(i, i)).collect(),
             c_diagonal: (n..dim).map(|i| pattern.position(i, i)).collect(),
         };
-        let mut colptr = vec![0; dim + 1];
-        for &(column, _) in &pattern.0 {
-            colptr[column + 1] += 1;
-        }
-        for j in 0..dim {
-            colptr[j + 1] += colptr[j];
-        }
-        let rowval = pattern.0.iter().map(|&(_, row)| row).collect();
-        let nnz = pattern.0.len();
+        let (colptr, rowval) = compressed_columns(dim, &pattern.entries);
+        let nnz = pattern.entries.len();
         let matrix = CscMatrix::new(dim, dim, colptr, rowval, vec![1.0; nnz]);
+        // faer's symbolic analysis in the given order reads an upper
+        // triangle, its numeric factorization a lower one without a copy.
+        let mut upper: Vec<(usize, usize)> = pattern.entries.iter().map(|&(c, r)| (r, c)).collect();
+        upper.sort_unstable();
+        let (upper_colptr, upper_rowval) = compressed_columns(dim, &upper);
         let params = CholeskySymbolicParams {
             supernodal_flop_ratio_threshold: SupernodalThreshold::FORCE_SUPERNODAL,
             ..Default::default()
         };
-        let pattern =
-            SymbolicSparseColMatRef::new_checked(dim, dim, &matrix.colptr, None, &matrix.rowval);
-        let symbolic =
-            factorize_symbolic_cholesky(pattern, Side::Upper, SymmetricOrdering::Amd, params)
-                .map_err(|e| format!("the KKT matrix's symbolic factorization: {e:?}"))?;
+        let symbolic = factorize_symbolic_cholesky(
+            SymbolicSparseColMatRef::new_checked(dim, dim, &upper_colptr, None, &upper_rowval),
+            Side::Upper,
+            SymmetricOrdering::Identity,
+            params,
+        )
+        .map_err(|e| format!("the KKT matrix's symbolic factorization: {e:?}"))?;
         let memory = MemBuffer::new(StackReq::any_of(&[
             symbolic.factorize_numeric_ldlt_scratch::<f64>(Par::Seq, Default::default()),
             symbolic.solve_in_place_scratch::<f64>(1, Par::Seq),
@@ -211,6 +278,11 @@ impl Kkt {
             equalities,
             inequalities,
             matrix,
+            entries: entries
+                .iter()
+                .map(|&(column, row)| (row, column, pattern.position(row, column)))
+                .collect(),
+            order: pattern.order,
             slots,
             l_values: vec![0.0; symbolic.len_val()],
             symbolic,
@@ -273,7 +345,7 @@ impl Kkt {
             .factorize_numeric_ldlt(
                 &mut self.l_values,
                 SparseColMatRef::new(pattern, &m.nzval),
-                Side::Upper,
+                Side::Lower,
                 LdltRegularization::default(),
                 Par::Seq,
                 MemStack::new(&mut self.memory),
@@ -309,15 +381,22 @@ impl Kkt {
             .then(|| pivots.iter().filter(|d| **d > 0.0).count())
     }
 
-    /// v ← K⁻¹ v with the last factorization.
+    /// v ← K⁻¹ v with the last factorization (v in the unknowns' own order).
     fn solve_factored(&mut self, v: &mut [f64]) {
         let n = v.len();
+        let mut ordered = vec![0.0; n];
+        for (&at, vi) in self.order.iter().zip(v.iter()) {
+            ordered[at] = *vi;
+        }
         LdltRef::new(&self.symbolic, &self.l_values).solve_in_place_with_conj(
             Conj::No,
-            faer::MatMut::from_column_major_slice_mut(v, n, 1),
+            faer::MatMut::from_column_major_slice_mut(&mut ordered, n, 1),
             Par::Seq,
             MemStack::new(&mut self.memory),
         );
+        for (&at, vi) in self.order.iter().zip(v.iter_mut()) {
+            *vi = ordered[at];
+        }
     }
 
     /// Factors the KKT matrix at the barrier parameter μ, correcting its
@@ -359,17 +438,16 @@ impl Kkt {
         ))
     }
 
-    /// y = K v for the reduced matrix (symmetric, upper triangle stored).
+    /// y = K v for the reduced matrix, v and y in the unknowns' own order,
+    /// summed entry by entry in [`Kkt::entries`]' order.
     fn times(&self, v: &[f64], out: &mut [f64]) {
         out.fill(0.0);
-        let m = &self.matrix;
-        for j in 0..m.n {
-            for k in m.colptr[j]..m.colptr[j + 1] {
-                let (i, a) = (m.rowval[k], m.nzval[k]);
-                out[i] += a * v[j];
-                if i != j {
-                    out[j] += a * v[i];
-                }
+        let values = &self.matrix.nzval;
+        for &(i, j, slot) in &self.entries {
+            let a = values[slot];
+            out[i] += a * v[j];
+            if i != j {
+                out[j] += a * v[i];
             }
         }
     }
