@@ -139,39 +139,55 @@ pub(super) struct Kkt {
     last_delta_w: f64,
 }
 
-/// The lower-triangular pattern of the reduced matrix with its unknowns in
-/// a fill-reducing order: unknown i takes position `order[i]`, and the
-/// entries are the sorted, unique (column, row) of those positions with
-/// row ≥ column.
-struct Pattern {
-    entries: Vec<(usize, usize)>,
-    order: Vec<usize>,
+/// The upper triangle of the reduced matrix in compressed columns, the
+/// unknowns in their own order: column j < n holds the Hessian's row j (its
+/// columns c ≤ j, sorted), column n + i the Jacobian row of the matrix's
+/// constraint row i (its columns, all < n, sorted), and each column ends
+/// with its diagonal. Returns the column pointers and the rows.
+fn upper_columns(
+    n: usize,
+    hessian: &Sparse,
+    jacobian: &Sparse,
+    matrix_rows: &[usize],
+) -> (Vec<usize>, Vec<usize>) {
+    let mut colptr = vec![0];
+    let mut rows = Vec::new();
+    let columns = (0..n)
+        .map(|j| hessian.row(j).0)
+        .chain(matrix_rows.iter().map(|&r| jacobian.row(r).0));
+    for (j, entries) in columns.enumerate() {
+        rows.extend_from_slice(entries);
+        if entries.last() != Some(&j) {
+            rows.push(j);
+        }
+        colptr.push(rows.len());
+    }
+    (colptr, rows)
 }
 
-impl Pattern {
-    /// The pattern of `entries` (pairs of unknowns) in `order`.
-    fn new(entries: &[(usize, usize)], order: Vec<usize>) -> Self {
-        let mut permuted: Vec<(usize, usize)> = entries
-            .iter()
-            .map(|&(i, j)| {
-                let (i, j) = (order[i], order[j]);
-                (i.min(j), i.max(j))
-            })
-            .collect();
-        permuted.sort_unstable();
-        permuted.dedup();
-        Pattern {
-            entries: permuted,
-            order,
+/// The lower triangle of the same matrix with unknown i at position
+/// `order[i]`, in compressed columns (column pointers, rows), and the index
+/// there of each entry of the upper triangle `(colptr, rows)`.
+fn reordered(
+    order: &[usize],
+    colptr: &[usize],
+    rows: &[usize],
+) -> (Vec<usize>, Vec<usize>, Vec<usize>) {
+    let mut keyed: Vec<((usize, usize), usize)> = Vec::with_capacity(rows.len());
+    for (j, column) in colptr.windows(2).enumerate() {
+        for k in column[0]..column[1] {
+            let (a, b) = (order[rows[k]], order[j]);
+            keyed.push(((a.min(b), a.max(b)), k));
         }
     }
-
-    /// Where the entry of unknowns (i, j) lies among the entries.
-    fn position(&self, i: usize, j: usize) -> usize {
-        let (i, j) = (self.order[i], self.order[j]);
-        let key = (i.min(j), i.max(j));
-        self.entries.binary_search(&key).expect("in the pattern")
+    keyed.sort_unstable();
+    let mut slot = vec![0; rows.len()];
+    for (at, &(_, k)) in keyed.iter().enumerate() {
+        slot[k] = at;
     }
+    let lower: Vec<(usize, usize)> = keyed.iter().map(|&(key, _)| key).collect();
+    let (lower_colptr, lower_rows) = compressed_columns(colptr.len() - 1, &lower);
+    (lower_colptr, lower_rows, slot)
 }
 
 /// The column pointers and row indices of sorted (column, row) entries.
@@ -186,11 +202,11 @@ fn compressed_columns(dim: usize, entries: &[(usize, usize)]) -> (Vec<usize>, Ve
     (colptr, entries.iter().map(|&(_, row)| row).collect())
 }
 
-/// The fill-reducing (AMD) order of the unknowns of an upper-triangular
-/// pattern: the position each unknown takes.
-fn amd_order(dim: usize, entries: &[(usize, usize)]) -> Result<Vec<usize>, String> {
-    let (colptr, rows) = compressed_columns(dim, entries);
-    let pattern = SymbolicSparseColMatRef::new_checked(dim, dim, &colptr, None, &rows);
+/// The fill-reducing (AMD) order of the unknowns of an upper triangle in
+/// compressed columns: the position each unknown takes.
+fn amd_order(colptr: &[usize], rows: &[usize]) -> Result<Vec<usize>, String> {
+    let dim = colptr.len() - 1;
+    let pattern = SymbolicSparseColMatRef::new_checked(dim, dim, colptr, None, rows);
     let symbolic = factorize_symbolic_cholesky(
         pattern,
         Side::Upper,
@@ -221,43 +237,45 @@ impl Kkt {
         let (m_c, m_d) = (equalities.len(), inequalities.len());
         let dim = n + m_c + m_d;
         let matrix_rows: Vec<usize> = equalities.iter().chain(&inequalities).copied().collect();
-        let mut entries: Vec<(usize, usize)> = (0..dim).map(|i| (i, i)).collect();
-        for r in 0..hessian.rows() {
-            entries.extend(hessian.row(r).0.iter().map(|&c| (r.max(c), r.min(c))));
-        }
-        for (i, &r) in matrix_rows.iter().enumerate() {
-            entries.extend(jacobian.row(r).0.iter().map(|&c| (n + i, c)));
-        }
-        entries.sort_unstable();
-        entries.dedup();
-        let pattern = Pattern::new(&entries, amd_order(dim, &entries)?);
+        let (colptr, rows) = upper_columns(n, hessian, jacobian, &matrix_rows);
+        let order = amd_order(&colptr, &rows)?;
+        let (lower_colptr, lower_rows, slot) = reordered(&order, &colptr, &rows);
+        // Entry j of column k of the upper triangle is the j-th of its
+        // Hessian or Jacobian row, its last the diagonal (`upper_columns`).
         let slots = Slots {
-            hessian: (0..hessian.rows())
-                .flat_map(|r| hessian.row(r).0.iter().map(move |&c| (r, c)))
-                .map(|(r, c)| pattern.position(r, c))
+            hessian: (0..n)
+                .flat_map(|r| {
+                    let start = colptr[r];
+                    (0..hessian.row(r).0.len()).map(move |j| start + j)
+                })
+                .map(|k| slot[k])
                 .collect(),
-            rows: matrix_rows
-                .iter()
-                .enumerate()
-                .map(|(i, &r)| {
-                    let columns = jacobian.row(r).0;
-                    columns
-                        .iter()
-                        .map(|&c| pattern.position(n + i, c))
-                        .collect()
+            rows: (0..matrix_rows.len())
+                .map(|i| {
+                    let start = colptr[n + i];
+                    (start..colptr[n + i + 1] - 1).map(|k| slot[k]).collect()
                 })
                 .collect(),
-            x_diagonal: (0..n).map(|i| pattern.position(i, i)).collect(),
-            c_diagonal: (n..dim).map(|i| pattern.position(i, i)).collect(),
+            x_diagonal: (0..n).map(|i| slot[colptr[i + 1] - 1]).collect(),
+            c_diagonal: (n..dim).map(|i| slot[colptr[i + 1] - 1]).collect(),
         };
-        let (colptr, rowval) = compressed_columns(dim, &pattern.entries);
-        let nnz = pattern.entries.len();
-        let matrix = CscMatrix::new(dim, dim, colptr, rowval, vec![1.0; nnz]);
+        let entries = (0..dim)
+            .flat_map(|j| (colptr[j]..colptr[j + 1]).map(move |k| (j, k)))
+            .map(|(j, k)| (rows[k], j, slot[k]))
+            .collect();
+        let nnz = rows.len();
         // faer's symbolic analysis in the given order reads an upper
         // triangle, its numeric factorization a lower one without a copy.
-        let mut upper: Vec<(usize, usize)> = pattern.entries.iter().map(|&(c, r)| (r, c)).collect();
+        let mut upper: Vec<(usize, usize)> = (0..dim)
+            .flat_map(|j| {
+                lower_rows[lower_colptr[j]..lower_colptr[j + 1]]
+                    .iter()
+                    .map(move |&i| (i, j))
+            })
+            .collect();
         upper.sort_unstable();
         let (upper_colptr, upper_rowval) = compressed_columns(dim, &upper);
+        let matrix = CscMatrix::new(dim, dim, lower_colptr, lower_rows, vec![1.0; nnz]);
         let params = CholeskySymbolicParams {
             supernodal_flop_ratio_threshold: SupernodalThreshold::FORCE_SUPERNODAL,
             ..Default::default()
@@ -278,11 +296,8 @@ impl Kkt {
             equalities,
             inequalities,
             matrix,
-            entries: entries
-                .iter()
-                .map(|&(column, row)| (row, column, pattern.position(row, column)))
-                .collect(),
-            order: pattern.order,
+            entries,
+            order,
             slots,
             l_values: vec![0.0; symbolic.len_val()],
             symbolic,
