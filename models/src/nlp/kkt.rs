@@ -49,8 +49,13 @@
 //! more than n (which no matrix with D = δ_c I + diag(1/a) ≻ 0 has in exact
 //! arithmetic, In(K) = In(−D) + In(W + Σ + Jᵀ D⁻¹ J)), and a step whose
 //! residual after refinement was a seventh of its right-hand side. The
-//! inertia correction then takes δ_w > 0, which gives a sound
-//! factorization at the price of a linear rate in those last iterations.
+//! inertia correction then takes δ_w > 0, which restores the count at the
+//! price of a linear rate in those last iterations; its factorizations
+//! are not accurate either (a test solve's backward error 10⁻⁶ to 10⁻¹⁰
+//! there, against 10⁻¹² or less earlier in the solve). The cause fits
+//! x columns whose W + Σ diagonal is near zero (inactive bounds at small
+//! μ) eliminated before the collocation rows they meet: a 2 × 2 block
+//! that only a pivoting factorization, or a larger δ, handles stably.
 
 use clarabel::algebra::CscMatrix;
 use faer::dyn_stack::{MemBuffer, MemStack, StackReq};
