@@ -44,18 +44,16 @@
 //! residual. Neither pivots, and without pivoting the factorization is
 //! stable only while the Hessian block W + Σ + δ_w I is itself positive
 //! definite, not merely on the constraints' null space. Near the end of a
-//! planner's solve it is not at δ_w = 0: measured on wafer case 1 at
-//! μ = 2.5·10⁻⁹, pivots from −4·10⁻¹⁰ to 10¹⁴, one or two positive pivots
-//! more than n (which no matrix with D = δ_c I + diag(1/a) ≻ 0 has in exact
-//! arithmetic, In(K) = In(−D) + In(W + Σ + Jᵀ D⁻¹ J)), and a step whose
-//! residual after refinement was a seventh of its right-hand side. The
-//! inertia correction then takes δ_w > 0, which restores the count at the
-//! price of a linear rate in those last iterations; its factorizations
-//! are not accurate either (a test solve's backward error 10⁻⁶ to 10⁻¹⁰
-//! there, against 10⁻¹² or less earlier in the solve). The cause fits
-//! x columns whose W + Σ diagonal is near zero (inactive bounds at small
-//! μ) eliminated before the collocation rows they meet: a 2 × 2 block
-//! that only a pivoting factorization, or a larger δ, handles stably.
+//! planner's solve it is not: x columns whose W + Σ diagonal is near zero
+//! (inactive bounds at small μ) are eliminated before the collocation rows
+//! they meet, and on wafer case 1 at μ = 2.5·10⁻⁹ the pivots ran from
+//! −4·10⁻¹⁰ to 10¹⁴, with one or two positive pivots more than n (which
+//! no matrix with D = δ_c I + diag(1/a) ≻ 0 has in exact arithmetic,
+//! In(K) = In(−D) + In(W + Σ + Jᵀ D⁻¹ J)). The inertia correction then
+//! took δ_w > 0 and the last iterations converged linearly. The matrix
+//! factored therefore carries a small ρ on the x block's diagonal
+//! ([`PRIMAL_REGULARIZATION`]), which bounds those pivots, and iterative
+//! refinement solves against the matrix without it.
 
 use clarabel::algebra::CscMatrix;
 use faer::dyn_stack::{MemBuffer, MemStack, StackReq};
@@ -77,6 +75,29 @@ use super::sparse::Sparse;
 fn delta_c(mu: f64) -> f64 {
     1e-8 * mu.powf(0.25)
 }
+
+/// The primal regularization ρ added to the x block's diagonal of the
+/// matrix that is factored, and taken out again by the iterative
+/// refinement, which solves against the matrix without it. It bounds the
+/// pivots of x columns whose W + Σ diagonal is near zero (inactive bounds
+/// at small μ) when the ordering eliminates them before the rows they
+/// meet; the growth of such a pivot is then at most (J_rj)²/ρ instead of
+/// (J_rj)²/10⁻¹⁰. Measured on the bundled plans with a fixed one, two or
+/// five refinement steps: every ρ from 10⁻⁷ to 10⁻⁶ gives wafer case 1,
+/// wafer case 2 and the UR16e 31, 33 and 39–40 iterations, against 34, 41
+/// and 41 without it, and the iterations with δ_w > 0 fall from 7, 13 and
+/// 7 to 0, 3 and 6 (those left come early in a solve, where W is
+/// indefinite). 10⁻⁸ is too small to help (35, 43, 40); from 10⁻⁵ the
+/// refinement no longer takes ρ out (UR16e 52 to 71).
+const PRIMAL_REGULARIZATION: f64 = 3e-7;
+
+/// A solve is refined until its backward error is at most this … (on the
+/// bundled plans 10⁻¹⁴ costs the wafer cases 5–6 % more instructions for
+/// the same iterations; 10⁻¹⁰ saves them 2–5 % but takes one iteration
+/// more on case 1 and on the UR16e)
+const REFINED: f64 = 1e-12;
+/// … in at most this many steps.
+const MAX_REFINEMENT: usize = 5;
 
 /// IPOPT's inertia-correction constants.
 const DELTA_W_FIRST: f64 = 1e-4;
@@ -133,6 +154,9 @@ pub(super) struct Kkt {
     slots: Slots,
     /// The ordering and the supernodal structure of L.
     symbolic: SymbolicCholesky<usize>,
+    /// The values factored: the matrix's, with ρ on the x block's diagonal
+    /// ([`PRIMAL_REGULARIZATION`]).
+    factored: Vec<f64>,
     /// L's values (D on the diagonal of each supernode's block).
     l_values: Vec<f64>,
     /// Scratch for the numeric factorization and the solves.
@@ -304,6 +328,7 @@ impl Kkt {
             entries,
             order,
             slots,
+            factored: vec![0.0; nnz],
             l_values: vec![0.0; symbolic.len_val()],
             symbolic,
             memory,
@@ -356,15 +381,20 @@ impl Kkt {
         }
     }
 
-    /// Factors the matrix at δ_w: whether it has the inertia (n, m_c, 0).
+    /// Factors the matrix at δ_w (ρ added): whether it has the inertia
+    /// (n, m_c, 0).
     fn factor_has_inertia(&mut self) -> bool {
         let m = &self.matrix;
+        self.factored.copy_from_slice(&m.nzval);
+        for &slot in &self.slots.x_diagonal {
+            self.factored[slot] += PRIMAL_REGULARIZATION;
+        }
         let pattern = SymbolicSparseColMatRef::new_checked(m.n, m.n, &m.colptr, None, &m.rowval);
         let factored = self
             .symbolic
             .factorize_numeric_ldlt(
                 &mut self.l_values,
-                SparseColMatRef::new(pattern, &m.nzval),
+                SparseColMatRef::new(pattern, &self.factored),
                 Side::Lower,
                 LdltRegularization::default(),
                 Par::Seq,
@@ -458,35 +488,52 @@ impl Kkt {
         ))
     }
 
-    /// y = K v for the reduced matrix, v and y in the unknowns' own order,
-    /// summed entry by entry in [`Kkt::entries`]' order.
-    fn times(&self, v: &[f64], out: &mut [f64]) {
-        out.fill(0.0);
-        let values = &self.matrix.nzval;
-        for &(i, j, slot) in &self.entries {
-            let a = values[slot];
-            out[i] += a * v[j];
-            if i != j {
-                out[j] += a * v[i];
-            }
-        }
-    }
-
-    /// Solves the reduced system K v = b with one step of iterative
-    /// refinement.
+    /// Solves the reduced system K v = b, refining the factorization's
+    /// solution against K itself (which takes out its ρ) until the backward
+    /// error is at most [`REFINED`], stops falling, or
+    /// [`MAX_REFINEMENT`] steps have run.
     fn solve_reduced(&mut self, b: &[f64]) -> Vec<f64> {
         let mut v = b.to_vec();
         self.solve_factored(&mut v);
-        let mut residual = vec![0.0; b.len()];
-        self.times(&v, &mut residual);
-        for (r, bi) in residual.iter_mut().zip(b) {
-            *r = bi - *r;
-        }
-        self.solve_factored(&mut residual);
-        for (vi, r) in v.iter_mut().zip(&residual) {
-            *vi += r;
+        let mut last = f64::INFINITY;
+        for _ in 0..MAX_REFINEMENT {
+            let (mut correction, error) = self.residual(&v, b);
+            if error <= REFINED || error > 0.5 * last {
+                break;
+            }
+            last = error;
+            self.solve_factored(&mut correction);
+            for (vi, c) in v.iter_mut().zip(&correction) {
+                *vi += c;
+            }
         }
         v
+    }
+
+    /// b − K v and its backward error ‖b − K v‖∞ / (‖|K| |v|‖∞ + ‖b‖∞),
+    /// the products summed entry by entry in [`Kkt::entries`]' order.
+    fn residual(&self, v: &[f64], b: &[f64]) -> (Vec<f64>, f64) {
+        let mut product = vec![0.0; v.len()];
+        let mut size = vec![0.0; v.len()];
+        let values = &self.matrix.nzval;
+        for &(i, j, slot) in &self.entries {
+            let a = values[slot];
+            product[i] += a * v[j];
+            size[i] += (a * v[j]).abs();
+            if i != j {
+                product[j] += a * v[i];
+                size[j] += (a * v[i]).abs();
+            }
+        }
+        let residual: Vec<f64> = product.iter().zip(b).map(|(p, b)| b - p).collect();
+        let norm = |x: &[f64]| x.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+        let scale = norm(&size) + norm(b);
+        let error = if scale > 0.0 {
+            norm(&residual) / scale
+        } else {
+            0.0
+        };
+        (residual, error)
     }
 
     /// The step for `rhs` with the last factorization.
