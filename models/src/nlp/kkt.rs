@@ -490,7 +490,7 @@ impl Kkt {
 
     /// Solves the reduced system K v = b, refining the factorization's
     /// solution against K itself (which takes out its ρ) until the backward
-    /// error is at most [`REFINED`], stops falling, or
+    /// error is at most [`REFINED`], falls by less than half in a step, or
     /// [`MAX_REFINEMENT`] steps have run.
     fn solve_reduced(&mut self, b: &[f64]) -> Vec<f64> {
         let mut v = b.to_vec();
