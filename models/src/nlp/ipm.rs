@@ -75,13 +75,12 @@ impl Solver {
 }
 
 /// What a solve builds from the problem's structure alone: its Jacobian's
-/// and Hessian's patterns, which rows are equalities and inequalities, and
-/// the KKT matrix with its ordering and symbolic factorization.
+/// and Hessian's patterns, and the KKT matrix (which knows the rows that
+/// are equalities and inequalities) with its ordering and symbolic
+/// factorization.
 pub(super) struct Structure {
     jacobian_structure: Vec<(usize, usize)>,
     hessian_structure: Vec<(usize, usize)>,
-    equalities: Vec<usize>,
-    inequalities: Vec<usize>,
     jacobian: Sparse,
     hessian: Sparse,
     kkt: Kkt,
@@ -124,8 +123,6 @@ impl Structure {
         Ok(Structure {
             jacobian_structure,
             hessian_structure,
-            equalities: layout.equalities.clone(),
-            inequalities: layout.inequalities.clone(),
             jacobian,
             hessian,
             kkt,
@@ -149,8 +146,7 @@ impl Structure {
     ) -> bool {
         self.hessian.rows() == layout.n
             && self.jacobian.rows() == layout.rows.len()
-            && self.equalities == layout.equalities
-            && self.inequalities == layout.inequalities
+            && self.kkt.has_rows(&layout.equalities, &layout.inequalities)
             && self.jacobian_structure == jacobian_structure
             && self.hessian_structure == hessian_structure
     }

@@ -149,7 +149,7 @@ pub(super) struct Kkt {
     /// The position of each unknown in that order.
     order: Vec<usize>,
     /// Every stored entry as (row, column, slot) of the unknowns, row ≤
-    /// column, in column order: the order in which [`Kkt::times`] sums.
+    /// column, in column order: the order in which [`Kkt::residual`] sums.
     entries: Vec<(usize, usize, usize)>,
     slots: Slots,
     /// The ordering and the supernodal structure of L.
@@ -269,8 +269,9 @@ impl Kkt {
         let (colptr, rows) = upper_columns(n, hessian, jacobian, &matrix_rows);
         let order = amd_order(&colptr, &rows)?;
         let (lower_colptr, lower_rows, slot) = reordered(&order, &colptr, &rows);
-        // Entry j of column k of the upper triangle is the j-th of its
-        // Hessian or Jacobian row, its last the diagonal (`upper_columns`).
+        // Entry j of a column of the upper triangle is the j-th of its
+        // Hessian or Jacobian row, and its last the diagonal
+        // (`upper_columns`).
         let slots = Slots {
             hessian: (0..n)
                 .flat_map(|r| {
@@ -336,6 +337,12 @@ impl Kkt {
             delta_c: 0.0,
             last_delta_w: 0.0,
         })
+    }
+
+    /// Whether the matrix's constraint rows are these equalities and
+    /// inequalities, in this order.
+    pub(super) fn has_rows(&self, equalities: &[usize], inequalities: &[usize]) -> bool {
+        self.equalities == equalities && self.inequalities == inequalities
     }
 
     /// Forgets the last inertia correction, so that a new solve starts as
