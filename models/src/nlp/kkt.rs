@@ -83,11 +83,12 @@ fn delta_c(mu: f64) -> f64 {
 /// at small μ) when the ordering eliminates them before the rows they
 /// meet; the growth of such a pivot is then at most (J_rj)²/ρ instead of
 /// (J_rj)²/10⁻¹⁰. Measured on the bundled plans with a fixed one, two or
-/// five refinement steps: every ρ from 10⁻⁷ to 10⁻⁶ gives wafer case 1,
-/// wafer case 2 and the UR16e 31, 33 and 39–40 iterations, against 34, 41
-/// and 41 without it, and the iterations with δ_w > 0 fall from 7, 13 and
-/// 7 to 0, 3 and 6 (those left come early in a solve, where W is
-/// indefinite). 10⁻⁸ is too small to help (35, 43, 40); from 10⁻⁵ the
+/// five refinement steps (and the refinement rounds' warm start then, at
+/// μ₀ = 10⁻⁶ with a bound push of 10⁻⁶): every ρ from 10⁻⁷ to 10⁻⁶ gives
+/// wafer case 1, wafer case 2 and the UR16e 31, 33 and 39–40 iterations,
+/// against 34, 41 and 41 without it, and the iterations with δ_w > 0 fall
+/// from 7, 13 and 7 to 0, 3 and 6 (those left come early in a solve, where
+/// W is indefinite). 10⁻⁸ is too small to help (35, 43, 40); from 10⁻⁵ the
 /// refinement no longer takes ρ out (UR16e 52 to 71).
 const PRIMAL_REGULARIZATION: f64 = 3e-7;
 

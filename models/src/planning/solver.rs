@@ -228,12 +228,23 @@ pub enum SolveError {
     Invalid(String),
 }
 
-/// The barrier parameter and bound push of a warm start. Smaller is not
-/// reliably faster: measured on the bundled plans' refinement rounds and on
-/// re-plans with the goal moved by 1 % of the travel, 10⁻⁹ saved
-/// iterations on the wafer cases but cost some on the UR16e, and 10⁻⁸ sent
-/// wafer case 2's refinement round to its iteration limit.
-const WARM_BARRIER: f64 = 1e-6;
+/// The barrier parameter of a warm start: near the μ a converged solve
+/// ends at (10⁻⁹), so that few barrier updates are left to make.
+const WARM_BARRIER: f64 = 1e-8;
+
+/// How far a warm start is pushed inside its bounds, which also floors its
+/// bound multipliers ([`nlp::Options::bound_push`]). Far more than
+/// [`WARM_BARRIER`]: a refinement round's start breaks the constraints its
+/// margins moved, and with the slacks and multipliers of those rows
+/// within 10⁻⁶ of zero the fraction-to-the-boundary rule cut the first
+/// Newton steps to α = 0.05–0.5 (wafer case 1's second round: α = 0.054
+/// where a full step was 0.216; the UR16e's: five steps of α 0.06–0.53).
+/// Measured on the bundled plans' refinements and on the warm re-plan of
+/// wafer case 1 (goal moved by 1 % of the travel), with μ₀ = 10⁻⁸: every
+/// push from 3·10⁻⁵ to 10⁻³ takes 27–28, 29–30, 37–39 and 9–11
+/// iterations, against 31, 33, 40 and 16 with push = μ₀ = 10⁻⁶; μ₀ = 10⁻⁶
+/// or 10⁻⁷ with the same pushes is worse on some plan.
+const WARM_BOUND_PUSH: f64 = 3e-4;
 
 /// Solves `problem` from `guess`, then refines it until its constraints
 /// hold between the knots (see the module).
@@ -268,7 +279,7 @@ pub fn solve<M: Model>(
     let (status, sampled) = loop {
         if multipliers.is_some() {
             ipm.initial_barrier = WARM_BARRIER;
-            ipm.bound_push = WARM_BARRIER;
+            ipm.bound_push = WARM_BOUND_PUSH;
         }
         let solution = solver.solve(&nlp, Start { x: z, multipliers }, &ipm);
         iterations += solution.iterations;

@@ -257,13 +257,13 @@ fn wafer_cases_plan_to_the_readmes_figures() {
     let figures = [
         Figures {
             tf_s: 1.707,
-            iterations: Some(31),
+            iterations: Some(27),
             ratios: &[("jerk", 1.001), ("tcp_acceleration", 1.001)],
             clearance_m: 0.0099,
         },
         Figures {
             tf_s: 2.551,
-            iterations: Some(33),
+            iterations: Some(30),
             ratios: &[("jerk", 1.001), ("tcp_acceleration", 1.001)],
             clearance_m: 0.0037,
         },
@@ -303,7 +303,7 @@ fn without_regularization_a_wafer_plan_is_shorter_and_rings_between_the_knots() 
 fn ur16e_plans_around_the_obstacle_to_the_readmes_figures() {
     let figures = Figures {
         tf_s: 0.9625,
-        iterations: Some(40),
+        iterations: Some(37),
         ratios: &[("velocity", 1.001), ("torque", 0.34)],
         clearance_m: 0.006,
     };
