@@ -575,3 +575,63 @@ impl Kkt {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use nalgebra::{DMatrix, DVector};
+
+    use super::*;
+
+    /// The end game's failing case, built: an x column whose W + Σ diagonal
+    /// is exactly zero (a variable that enters only linearly, its bounds
+    /// inactive), eliminated before the equality row it meets. Unregularized,
+    /// its pivot would be zero and the inertia test would ask for δ_w > 0
+    /// although the matrix has the right inertia (W is positive definite on
+    /// the row's null space). With ρ the first factorization is taken, and
+    /// the refinement gives the step of the matrix without ρ.
+    #[test]
+    fn a_zero_pivot_eliminated_before_its_row_needs_no_inertia_correction() {
+        let mut hessian = Sparse::new(3, &[(0, 0), (1, 1)]);
+        hessian.fill(&[2.0, 0.5]);
+        let row = [1.0, -2.0, 0.7];
+        let mut jacobian = Sparse::new(1, &[(0, 0), (0, 1), (0, 2)]);
+        jacobian.fill(&row);
+        let mut kkt = Kkt::new(3, &hessian, &jacobian, vec![0], vec![]).unwrap();
+        let (x2, the_row) = (2, 3);
+        assert!(
+            kkt.order[x2] < kkt.order[the_row],
+            "the ordering eliminates x₂ after its row: {:?}",
+            kkt.order
+        );
+        let mu = 1e-8;
+        let delta_w = kkt.factor(&hessian, &jacobian, &[0.0; 3], &[], mu).unwrap();
+        assert_eq!(delta_w, 0.0, "an inertia correction was taken");
+        let x2_diagonal = kkt.matrix.nzval[kkt.slots.x_diagonal[x2]];
+        assert_eq!(x2_diagonal, 0.0, "x₂'s diagonal in the matrix");
+        let rhs = Rhs {
+            x: vec![0.3, -1.0, 0.5],
+            s: vec![],
+            rows: vec![0.25],
+        };
+        let step = kkt.solve(&rhs);
+        let mut k = DMatrix::<f64>::zeros(4, 4);
+        k[(0, 0)] = 2.0;
+        k[(1, 1)] = 0.5;
+        for (i, a) in row.iter().enumerate() {
+            k[(i, 3)] = *a;
+            k[(3, i)] = *a;
+        }
+        k[(3, 3)] = -delta_c(mu);
+        let exact = k
+            .lu()
+            .solve(&DVector::from_vec(vec![0.3, -1.0, 0.5, 0.25]))
+            .unwrap();
+        let got = [step.x[0], step.x[1], step.x[2], step.y[0]];
+        for (g, e) in got.iter().zip(exact.iter()) {
+            assert!(
+                (g - e).abs() <= 1e-12 * e.abs().max(1.0),
+                "{got:?} against {exact}"
+            );
+        }
+    }
+}
