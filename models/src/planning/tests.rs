@@ -300,6 +300,29 @@ fn without_regularization_a_wafer_plan_is_shorter_and_rings_between_the_knots() 
 }
 
 #[test]
+fn without_regularization_wafer_case_1_converges_shorter_and_rings_between_the_knots() {
+    // μ = 0, the knots' solution alone: the interior-point method converges
+    // to t_f 1.635 s against the regularized 1.704 s, the jerk up to 38 %
+    // over its limit between the knots (README).
+    let mut example = examples::wafer_case(1);
+    example.task.regularization = 0.0;
+    eprint!("wafer case 1, μ = 0: ");
+    let options = example.task.options().refinement(1, 1e-3);
+    let (solution, checked) = plan_and_check_with(&example, &options);
+    assert_eq!(solution.report.status, Status::Converged);
+    assert!(
+        (solution.tf_s / 1.635 - 1.0).abs() < 0.005,
+        "t_f = {} s",
+        solution.tf_s
+    );
+    let jerk = checked.ratio("jerk");
+    assert!(
+        (jerk / 1.38 - 1.0).abs() < 0.005,
+        "jerk at {jerk} of its limit"
+    );
+}
+
+#[test]
 fn ur16e_plans_around_the_obstacle_to_the_readmes_figures() {
     let figures = Figures {
         tf_s: 0.9625,
