@@ -236,9 +236,11 @@ const WARM_BARRIER: f64 = 1e-8;
 /// bound multipliers ([`nlp::Options::bound_push`]). Far more than
 /// [`WARM_BARRIER`]: a refinement round's start breaks the constraints its
 /// margins moved, and with the slacks and multipliers of those rows
-/// within 10⁻⁶ of zero the fraction-to-the-boundary rule cut the first
-/// Newton steps to α = 0.05–0.5 (wafer case 1's second round: α = 0.054
-/// where a full step was 0.216; the UR16e's: five steps of α 0.06–0.53).
+/// within 10⁻⁶ of zero its first Newton steps were short (on wafer case
+/// 1's second round the fraction-to-the-boundary rule allowed α = 0.216
+/// and the line search took 0.054; with this push the round takes full
+/// steps; the UR16e's second round still starts with steps of α 0.05–0.8,
+/// limited by the slacks of collision and speed rows at knots 9 to 11).
 /// Measured on the bundled plans' refinements and on the warm re-plan of
 /// wafer case 1 (goal moved by 1 % of the travel), with μ₀ = 10⁻⁸: every
 /// push from 3·10⁻⁵ to 10⁻³ takes 27–28, 29–30, 37–39 and 9–11
