@@ -277,49 +277,40 @@ fn wafer_cases_plan_to_the_readmes_figures() {
     }
 }
 
-#[test]
-fn without_regularization_a_wafer_plan_is_shorter_and_rings_between_the_knots() {
-    // μ = 0, the knots' solution alone (no refinement): t_f 2.293 s against
-    // the regularized 2.557 s, the jerk up to 34 % over its limit between
-    // the knots (README).
-    let mut example = examples::wafer_case(2);
+/// Wafer case `case` with μ = 0, the knots' solution alone (no
+/// refinement): it converges to `tf_s`, the jerk at `jerk` of its limit
+/// between the knots.
+fn assert_unregularized(case: u8, tf_s: f64, jerk: f64) {
+    let mut example = examples::wafer_case(case);
     example.task.regularization = 0.0;
-    eprint!("wafer case 2, μ = 0: ");
+    eprint!("wafer case {case}, μ = 0: ");
     let options = example.task.options().refinement(1, 1e-3);
     let (solution, checked) = plan_and_check_with(&example, &options);
+    assert_eq!(solution.report.status, Status::Converged, "case {case}");
     assert!(
-        (solution.tf_s / 2.293 - 1.0).abs() < 0.005,
-        "t_f = {} s",
+        (solution.tf_s / tf_s - 1.0).abs() < 0.005,
+        "case {case}: t_f = {} s",
         solution.tf_s
     );
-    let jerk = checked.ratio("jerk");
+    let ratio = checked.ratio("jerk");
     assert!(
-        (jerk / 1.34 - 1.0).abs() < 0.005,
-        "jerk at {jerk} of its limit"
+        (ratio / jerk - 1.0).abs() < 0.005,
+        "case {case}: jerk at {ratio} of its limit"
     );
 }
 
 #[test]
+fn without_regularization_a_wafer_plan_is_shorter_and_rings_between_the_knots() {
+    // t_f 2.293 s against the regularized 2.557 s, the jerk up to 34 % over
+    // its limit between the knots (README).
+    assert_unregularized(2, 2.293, 1.34);
+}
+
+#[test]
 fn without_regularization_wafer_case_1_converges_shorter_and_rings_between_the_knots() {
-    // μ = 0, the knots' solution alone: the interior-point method converges
-    // to t_f 1.635 s against the regularized 1.704 s, the jerk up to 38 %
-    // over its limit between the knots (README).
-    let mut example = examples::wafer_case(1);
-    example.task.regularization = 0.0;
-    eprint!("wafer case 1, μ = 0: ");
-    let options = example.task.options().refinement(1, 1e-3);
-    let (solution, checked) = plan_and_check_with(&example, &options);
-    assert_eq!(solution.report.status, Status::Converged);
-    assert!(
-        (solution.tf_s / 1.635 - 1.0).abs() < 0.005,
-        "t_f = {} s",
-        solution.tf_s
-    );
-    let jerk = checked.ratio("jerk");
-    assert!(
-        (jerk / 1.38 - 1.0).abs() < 0.005,
-        "jerk at {jerk} of its limit"
-    );
+    // t_f 1.635 s against the regularized 1.704 s, the jerk up to 38 % over
+    // its limit between the knots (README).
+    assert_unregularized(1, 1.635, 1.38);
 }
 
 #[test]
