@@ -11,8 +11,9 @@
 //! derivatives time-scaled and keep t_f out of the dynamics).
 //! The transcribed problem is one nonlinear program, solved by the
 //! primal-dual interior-point method of [`crate::nlp`] with the exact
-//! Jacobian and Hessian of the Lagrangian from dual and hyper-dual numbers
-//! (num-dual) through [`crate::dynamics`] (seed §5.3, "Automatic
+//! Jacobian and Hessian of the Lagrangian from dual numbers (num-dual's,
+//! and its dual numbers over [`lanes::Lanes`]) through [`crate::dynamics`]
+//! (seed §5.3, "Automatic
 //! Differentiation"); the seed used CasADi and IPOPT for the same
 //! transcription. Limits exceeded between the knots are then tightened at
 //! the knots and the problem solved again, warm, until they hold.
@@ -50,6 +51,7 @@
 mod arm;
 mod chebyshev;
 pub mod examples;
+mod lanes;
 mod problem;
 mod solver;
 mod task;

@@ -51,8 +51,9 @@ impl PathConstraint {
 }
 
 /// Which of a model's path values a caller reads: all, or those whose flag
-/// is set. A pass of hyper-dual numbers along two variables reads only the
-/// values that depend on both; a model skips what no read value needs.
+/// is set. A second-order pass along a row's variable and some columns'
+/// reads only the values that depend on the row's and on one of the
+/// columns'; a model skips what no read value needs.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Needed<'a> {
     /// Every value.

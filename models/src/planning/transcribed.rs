@@ -14,15 +14,21 @@
 //! function depends on its own w_k only, so the Jacobian is the dense
 //! collocation pattern of D plus one d × d block per knot, d = n + m + 1,
 //! and the Hessian of the Lagrangian is one d × d block per knot (coupled
-//! through t_f), taken exactly by hyper-dual numbers through the model
-//! (seed §5.3, "Automatic Differentiation"): the path constraints, the
-//! collocation rows of a model whose G is not affine, and the cost. Each
-//! pass along (w_a, w_b) evaluates only the path constraints that depend
-//! on both (the collisions, on the joint angles alone, in few of them).
+//! through t_f), taken exactly by second-order dual numbers through the
+//! model (seed §5.3, "Automatic Differentiation"): the path constraints,
+//! the collocation rows of a model whose G is not affine, and the cost.
+//! Each pass gives up to [`LANES`] entries of one row of the block, and
+//! evaluates only the path constraints that depend on its row's variable
+//! and on one of its columns' (the collisions, on the joint angles alone,
+//! in few of them).
 
-use num_dual::HyperDual64;
+use std::ops::Range;
+
+use nalgebra::Const;
+use num_dual::Dual;
 use rayon::prelude::*;
 
+use super::lanes::{Derivatives, Lanes};
 use super::problem::{Model, Needed, PathConstraint};
 use super::transcription::{Transcription, knot_jacobian};
 use crate::dynamics::Scalar;
@@ -58,19 +64,86 @@ pub(super) struct Transcribed<'t, 'p, M: Model> {
     /// The entries (a, b ≤ a) of a knot's Hessian block that are not zero
     /// (the same at every knot).
     pairs: Vec<(usize, usize)>,
-    /// Per entry of `pairs`, the path constraints its pass evaluates.
-    needs: Vec<Needs>,
+    /// The passes that evaluate them.
+    passes: Vec<Pass>,
 }
 
-/// The path-constraint groups whose second derivative along a pair (a, b)
-/// can be non-zero — those that depend on both w_a and w_b — and their
-/// values, a flag per value as [`Needed::Only`] reads them. A group that
-/// does not depend on w_a has no ε₁ part in the pass, so leaving it out
-/// changes no entry.
+/// How many entries of one row of a knot's Hessian block a pass gives.
+/// Measured in instructions executed by `scenario plan` (cachegrind), 2,
+/// 4, 6, 8 and 16 lanes: the UR16e 9.55, 8.41, 7.97, 8.73 and 12.3·10⁹,
+/// wafer case 1 2.47, 2.39, 2.40, 2.42 and 2.63·10⁹, against 10.3 and
+/// 2.59·10⁹ with one scalar hyper-dual pass per entry. (Wider passes carry
+/// lanes that a row's short last run leaves empty: the wafer robot's rows
+/// have at most 13 entries, the UR16e's 25.)
+const LANES: usize = 6;
+
+/// The scalar of a pass: ε₁ (the outer dual) along the row's variable, lane
+/// c of ε₂ along the column of the pass's c-th entry; an entry is lane c of
+/// the ε₁ part's derivatives.
+type RowDual = Dual<Lanes<f64, Const<LANES>>>;
+
+/// One pass of [`Transcribed::knot_hessian`]: the entries `entries` of
+/// `pairs`, all in row `row`, and the path constraints it evaluates (all
+/// without `needs`).
+#[derive(Debug, Clone)]
+struct Pass {
+    row: usize,
+    entries: Range<usize>,
+    needs: Option<Needs>,
+}
+
+/// The path-constraint groups whose second derivative along one of a
+/// pass's pairs (a, b) can be non-zero — those that depend on w_a and on
+/// one of its w_b — and their values, a flag per value as
+/// [`Needed::Only`] reads them. A group that does not depend on w_a has no
+/// ε₁ part in the pass, nor one that depends on none of its w_b an ε₂ part,
+/// so leaving it out changes no entry.
 #[derive(Debug, Clone)]
 struct Needs {
     groups: Vec<bool>,
     values: Vec<bool>,
+}
+
+/// The passes over `pairs` (sorted by row, then column): each row's
+/// entries in runs of at most [`LANES`], each run with the [`Needs`] of
+/// its entries — the groups that depend on the row's variable and on
+/// one of the run's columns — when `depends` is given, else every
+/// group.
+fn passes(
+    pairs: &[(usize, usize)],
+    depends: Option<&[Vec<bool>]>,
+    groups: &[PathConstraint],
+) -> Vec<Pass> {
+    let mut passes: Vec<Pass> = Vec::new();
+    for (p, &(a, _)) in pairs.iter().enumerate() {
+        match passes.last_mut() {
+            Some(pass) if pass.row == a && pass.entries.len() < LANES => pass.entries.end = p + 1,
+            _ => passes.push(Pass {
+                row: a,
+                entries: p..p + 1,
+                needs: None,
+            }),
+        }
+    }
+    if let Some(depends) = depends {
+        for pass in &mut passes {
+            let columns = &pairs[pass.entries.clone()];
+            let needed: Vec<bool> = depends
+                .iter()
+                .map(|on| on[pass.row] && columns.iter().any(|&(_, b)| on[b]))
+                .collect();
+            let values = groups
+                .iter()
+                .zip(&needed)
+                .flat_map(|(group, &need)| std::iter::repeat_n(need, group.len()))
+                .collect();
+            pass.needs = Some(Needs {
+                groups: needed,
+                values,
+            });
+        }
+    }
+    passes
 }
 
 impl<'t, 'p, M: Model> Transcribed<'t, 'p, M> {
@@ -79,10 +152,11 @@ impl<'t, 'p, M: Model> Transcribed<'t, 'p, M> {
             t,
             margins,
             pairs: Vec::new(),
-            needs: Vec::new(),
+            passes: Vec::new(),
         };
         nlp.pairs = nlp.nonzero_pairs();
-        nlp.needs = nlp.pair_needs();
+        let depends = nlp.dependencies();
+        nlp.passes = passes(&nlp.pairs, Some(&depends), &t.groups);
         nlp
     }
 
@@ -132,25 +206,6 @@ impl<'t, 'p, M: Model> Transcribed<'t, 'p, M> {
         depends
     }
 
-    /// The [`Needs`] of each entry of `pairs`.
-    fn pair_needs(&self) -> Vec<Needs> {
-        let depends = self.dependencies();
-        self.pairs
-            .iter()
-            .map(|&(a, b)| {
-                let groups: Vec<bool> = depends.iter().map(|on| on[a] && on[b]).collect();
-                let values = self
-                    .t
-                    .groups
-                    .iter()
-                    .zip(&groups)
-                    .flat_map(|(group, &need)| std::iter::repeat_n(need, group.len()))
-                    .collect();
-                Needs { groups, values }
-            })
-            .collect()
-    }
-
     /// The entries of a knot's Hessian block that are not zero, found by
     /// probing: every pair (a, b ≤ a) evaluated at two generic points with
     /// multipliers on every row, kept where either value is not exactly
@@ -175,10 +230,11 @@ impl<'t, 'p, M: Model> Transcribed<'t, 'p, M> {
                 }
             })
             .collect();
+        let passes = passes(&all, None, &self.t.groups);
         let mut nonzero = vec![false; all.len()];
         for w in self.probe_points() {
             let mut values = vec![0.0; all.len()];
-            self.knot_hessian(0, &w, 1.0, &lambda, &all, None, &mut values);
+            self.knot_hessian(0, &w, 1.0, &lambda, &all, &passes, &mut values);
             for (keep, v) in nonzero.iter_mut().zip(&values) {
                 *keep |= *v != 0.0;
             }
@@ -254,14 +310,14 @@ impl<'t, 'p, M: Model> Transcribed<'t, 'p, M> {
     }
 
     /// The entries `pairs` (a, b ≤ a) of the Hessian of
-    /// L_k(w) = σ cost_k + Σ_r λ_r row_r(w) at w: one pass of scalar
-    /// hyper-dual numbers (ε₁ along w_a, ε₂ along w_b) per entry, the entry
-    /// being the ε₁ε₂ part. Scalar hyper-duals are plain `Copy` values; measured
-    /// on the bundled plans they take less time per Hessian than vector
-    /// hyper-duals over chunks of directions, whose derivative matrices are
-    /// moved in memory at every operation. With `needs` (one per pair) a
-    /// pass evaluates only the path constraints that depend on both its
-    /// variables; without, all of them.
+    /// L_k(w) = σ cost_k + Σ_r λ_r row_r(w) at w, by `passes` over them:
+    /// one evaluation per pass, in dual numbers (ε₁ along the row's w_a)
+    /// over [`Lanes`] (lane c along the w_b of the pass's c-th entry), each
+    /// entry the ε₁ε₂ part of its lane. A pass gives up to [`LANES`]
+    /// entries of a row for what one pass per entry spends on each
+    /// evaluation's shared part (the real and ε₁ parts, the sines and
+    /// cosines of the joint angles), and skips the path constraints its
+    /// [`Needs`] leave out.
     #[allow(clippy::too_many_arguments)]
     fn knot_hessian(
         &self,
@@ -270,18 +326,23 @@ impl<'t, 'p, M: Model> Transcribed<'t, 'p, M> {
         sigma: f64,
         lambda: &[f64],
         pairs: &[(usize, usize)],
-        needs: Option<&[Needs]>,
+        passes: &[Pass],
         out: &mut [f64],
     ) {
         let n = self.t.n;
-        let mut input: Vec<HyperDual64> = w.iter().map(|&v| HyperDual64::from_re(v)).collect();
-        let mut values = vec![HyperDual64::from_re(0.0); lambda.len()];
-        for (p, (&(a, b), entry)) in pairs.iter().zip(out).enumerate() {
-            for (j, v) in input.iter_mut().enumerate() {
-                let along = |direction: usize| if j == direction { 1.0 } else { 0.0 };
-                *v = HyperDual64::new(w[j], along(a), along(b), 0.0);
+        let plain: Vec<RowDual> = w
+            .iter()
+            .map(|&v| RowDual::from_re(Lanes::from_re(v)))
+            .collect();
+        let mut input = plain.clone();
+        let mut values = vec![RowDual::from_re(Lanes::from_re(0.0)); lambda.len()];
+        for pass in passes {
+            let entries = &pairs[pass.entries.clone()];
+            input[pass.row].eps = Lanes::from_re(1.0);
+            for (lane, &(_, b)) in entries.iter().enumerate() {
+                input[b].re.eps.0[lane] = 1.0;
             }
-            let need = needs.map(|needs| &needs[p]);
+            let need = pass.needs.as_ref();
             self.knot_rows(&input, &mut values, need);
             let mut l = self.knot_cost(k, &input) * sigma;
             for (r, (v, y)) in values.iter().zip(lambda).enumerate() {
@@ -290,7 +351,12 @@ impl<'t, 'p, M: Model> Transcribed<'t, 'p, M> {
                     l += *v * *y;
                 }
             }
-            *entry = l.eps1eps2;
+            let Derivatives(second) = l.eps.eps;
+            out[pass.entries.clone()].copy_from_slice(&second.as_slice()[..entries.len()]);
+            input[pass.row] = plain[pass.row];
+            for &(_, b) in entries {
+                input[b] = plain[b];
+            }
         }
     }
 }
@@ -469,8 +535,8 @@ impl<M: Model> Nlp for Transcribed<'_, '_, M> {
                     })
                     .collect();
                 lambda.extend_from_slice(&y[path + k * groups..][..groups]);
-                let needs = Some(self.needs.as_slice());
-                self.knot_hessian(k, &t.knot(z, k), sigma, &lambda, &self.pairs, needs, out);
+                let w = t.knot(z, k);
+                self.knot_hessian(k, &w, sigma, &lambda, &self.pairs, &self.passes, out);
             });
     }
 }
@@ -526,9 +592,10 @@ mod tests {
         let nlp = Transcribed::new(&t, Margins::none(t.groups.len(), t.n, t.m));
         let d = nlp.width();
         eprintln!(
-            "{} of {} pairs of a knot's Hessian block kept",
+            "{} of {} pairs of a knot's Hessian block kept, in {} passes",
             nlp.pairs.len(),
-            d * (d + 1) / 2
+            d * (d + 1) / 2,
+            nlp.passes.len()
         );
         // Two jerks meet in no row and not in the (diagonal) cost.
         let (j0, j1) = (t.n, t.n + 1);
@@ -569,8 +636,8 @@ mod tests {
     }
 
     /// The passes that evaluate only the path constraints depending on
-    /// both their variables give the entries of the passes that evaluate
-    /// all of them, to the bit, at every knot; and they do leave some out.
+    /// their variables give the entries of the passes that evaluate all of
+    /// them, to the bit, at every knot; and they do leave some out.
     #[test]
     fn passes_that_skip_independent_constraints_give_the_full_entries() {
         for example in [examples::wafer_case(1), examples::ur16e_obstacle()] {
@@ -581,18 +648,18 @@ mod tests {
             let rows = t.n + t.groups.len();
             let lambda: Vec<f64> = (0..rows).map(|r| (r as f64 * 1.3).cos()).collect();
             let skipped = nlp
-                .needs
+                .passes
                 .iter()
-                .flat_map(|need| &need.groups)
+                .flat_map(|pass| &pass.needs.as_ref().expect("needs").groups)
                 .filter(|g| !**g);
             assert!(skipped.count() > 0, "every pass evaluates every group");
+            let full_passes = passes(&nlp.pairs, None, &t.groups);
             for k in 0..t.knots {
                 let w = t.knot(&z, k);
                 let mut full = vec![0.0; nlp.pairs.len()];
                 let mut skipping = full.clone();
-                nlp.knot_hessian(k, &w, 0.7, &lambda, &nlp.pairs, None, &mut full);
-                let needs = Some(nlp.needs.as_slice());
-                nlp.knot_hessian(k, &w, 0.7, &lambda, &nlp.pairs, needs, &mut skipping);
+                nlp.knot_hessian(k, &w, 0.7, &lambda, &nlp.pairs, &full_passes, &mut full);
+                nlp.knot_hessian(k, &w, 0.7, &lambda, &nlp.pairs, &nlp.passes, &mut skipping);
                 assert_eq!(full, skipping, "knot {k}");
             }
         }
