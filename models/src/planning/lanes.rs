@@ -1,5 +1,7 @@
 //! A forward-mode dual number with a fixed number of derivative lanes
-//! stored as a plain vector: x = re + Σ_k eps_k ε_k.
+//! stored as a plain vector: x = re + Σ_k eps_k ε_k. The planner's
+//! Jacobians take one lane per column, its Hessians one per column of a
+//! row (under a dual number along the row's variable).
 //!
 //! num-dual's own vector dual keeps its derivative part as an `Option` of
 //! a matrix, so that every operation branches on it; this one has the

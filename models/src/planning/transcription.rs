@@ -5,10 +5,10 @@
 //! straight-line and warm-start guesses, and the check of a solution at and
 //! between the knots.
 
-use nalgebra::{Const, U1};
-use num_dual::DualSVec64;
+use nalgebra::Const;
 
 use super::chebyshev::Grid;
+use super::lanes::Lanes;
 use super::problem::{Bound, Model, Needed, PathConstraint, Problem};
 use super::solver::{Guess, SolveError, Violations};
 use crate::dynamics::Scalar;
@@ -27,10 +27,10 @@ fn combine(l: &[f64], values: &[f64]) -> Vec<f64> {
 }
 
 /// Input directions per dual-number evaluation: the Jacobian of a knot's
-/// functions takes ⌈(n + m)/CHUNK⌉ evaluations (forward mode, vector
-/// dual numbers of fixed width, which are `Copy` and allocate nothing).
+/// functions takes ⌈(n + m)/CHUNK⌉ evaluations (forward mode, dual numbers
+/// with CHUNK derivative lanes, which are `Copy` and allocate nothing).
 pub(super) const CHUNK: usize = 8;
-pub(super) type Chunk = DualSVec64<CHUNK>;
+pub(super) type Chunk = Lanes<f64, Const<CHUNK>>;
 
 /// A knot's functions [G(x, u, t_f); path(x, u, t_f)] of w = [x; u; t_f],
 /// the path values those `needed` at least.
@@ -58,14 +58,13 @@ pub(super) fn knot_jacobian(
     for first in (0..d).step_by(CHUNK) {
         let seeded = first..(first + CHUNK).min(d);
         for (c, j) in seeded.clone().enumerate() {
-            input[j] = Chunk::from_re(w[j]).derivative(c);
+            input[j].eps.0[c] = 1.0;
         }
         f(&input, &mut out);
         for (row, o) in out.iter().enumerate() {
             value[row] = o.re;
-            let eps = o.eps.unwrap_generic(Const::<CHUNK>, U1);
             for (c, j) in seeded.clone().enumerate() {
-                jacobian[row * d + j] = eps[c];
+                jacobian[row * d + j] = o.eps.0[c];
             }
         }
         for j in seeded {
