@@ -70,9 +70,10 @@ pub(super) struct Transcribed<'t, 'p, M: Model> {
 
 /// How many entries of one row of a knot's Hessian block a pass gives.
 /// Measured in instructions executed by `scenario plan` (cachegrind, the
-/// Jacobian then by num-dual's vector duals), 2, 4, 6, 8 and 16 lanes: the UR16e 9.55, 8.41, 7.97, 8.73 and 12.3·10⁹,
-/// wafer case 1 2.47, 2.39, 2.40, 2.42 and 2.63·10⁹, against 10.3 and
-/// 2.59·10⁹ with one scalar hyper-dual pass per entry. (Wider passes carry
+/// Jacobian then by num-dual's vector duals), 2, 4, 6, 8 and 16 lanes:
+/// the UR16e 9.55, 8.41, 7.97, 8.73 and 12.3·10⁹, wafer case 1 2.47,
+/// 2.39, 2.40, 2.42 and 2.63·10⁹, against 10.3 and 2.59·10⁹ with one
+/// scalar hyper-dual pass per entry. (Wider passes carry
 /// lanes that a row's short last run leaves empty: the wafer robot's rows
 /// have at most 13 entries, the UR16e's 25.)
 const LANES: usize = 6;
