@@ -10,9 +10,10 @@
 //!
 //! - a row with c_L = c_U is an equality; every other row gets a slack s,
 //!   c(x) − s = 0 with c_L ≤ s ≤ c_U, and the bounds of x and s are kept by
-//!   a logarithmic barrier whose parameter μ falls monotonically
-//!   (Fiacco–McCormick: μ ← max(ε/10, min(κ_μ μ, μ^θ_μ)) once the barrier
-//!   problem is solved to κ_ε μ);
+//!   a logarithmic barrier whose parameter μ is chosen at every iteration
+//!   by Mehrotra's probing heuristic, falling back to the monotone
+//!   (Fiacco–McCormick) rule where the optimality error stops falling
+//!   (the adaptive rule of Nocedal, Wächter & Waltz 2009: [`barrier`]);
 //! - one Newton step of the primal-dual equations per iteration, from one
 //!   sparse LDLᵀ factorization of the KKT matrix ([`kkt`]), its inertia
 //!   corrected by δ_w on the Hessian block (the constraint block always
@@ -36,6 +37,7 @@
 //! equalities, the KKT matrix's ordering and symbolic factorization) is
 //! built for the first and kept for the next of the same structure.
 
+mod barrier;
 mod filter;
 mod ipm;
 mod kkt;

@@ -1,5 +1,6 @@
 //! The interior-point iteration (Wächter & Biegler 2006, Algorithm A).
 
+use super::barrier::{self, Adaptive, KAPPA_EPSILON};
 use super::filter::Filter;
 use super::kkt::{Kkt, Rhs, Step};
 use super::restoration;
@@ -7,9 +8,6 @@ use super::sparse::Sparse;
 use super::{Bound, Multipliers, Nlp, Options, Solution, Start, Status};
 
 /// The paper's constants (its §3 and Table 1 values, IPOPT's defaults).
-const KAPPA_EPSILON: f64 = 10.0;
-const KAPPA_MU: f64 = 0.2;
-const THETA_MU: f64 = 1.5;
 const TAU_MIN: f64 = 0.99;
 const KAPPA_SIGMA: f64 = 1e10;
 const S_MAX: f64 = 100.0;
@@ -230,6 +228,23 @@ impl Layout {
         f - mu * logs
     }
 
+    /// The mean of (p − p_L) z_L and (p_U − p) z_U over the finite bounds;
+    /// none where there is no bound.
+    fn mean_complementarity(&self, p: &[f64], zl: &[f64], zu: &[f64]) -> Option<f64> {
+        let (mut sum, mut count) = (0.0, 0usize);
+        for (i, b) in self.bounds.iter().enumerate() {
+            if b.lo.is_finite() {
+                sum += (p[i] - b.lo) * zl[i];
+                count += 1;
+            }
+            if b.hi.is_finite() {
+                sum += (b.hi - p[i]) * zu[i];
+                count += 1;
+            }
+        }
+        (count > 0).then(|| sum / count as f64)
+    }
+
     /// p moved inside its bounds by `push` (Wächter & Biegler 2006, §3.6).
     pub(super) fn pushed(&self, p: &mut [f64], push: f64) {
         for (v, b) in p.iter_mut().zip(&self.bounds) {
@@ -287,6 +302,9 @@ pub(super) struct Ipm<'a, N: Nlp> {
     gradient: Vec<f64>,
     filter: Filter,
     pub(super) mu: f64,
+    /// The adaptive rule of μ; none for the monotone rule alone, which the
+    /// restoration phase's own iteration keeps.
+    rule: Option<Adaptive>,
     iterations: usize,
     restoration_iterations: usize,
 }
@@ -317,6 +335,7 @@ impl<'a, N: Nlp> Ipm<'a, N> {
             layout,
             filter: Filter::new(f64::INFINITY),
             mu: options.initial_barrier,
+            rule: None,
             iterations: 0,
             restoration_iterations: 0,
         })
@@ -522,10 +541,11 @@ impl<'a, N: Nlp> Ipm<'a, N> {
     }
 
     /// The right-hand side of the Newton step at `it` for the row
-    /// residuals `rows`: −(∇φ_μ + Jᵀy) and −rows.
-    fn rhs(&self, it: &Iterate, rows: &[f64]) -> Rhs {
+    /// residuals `rows` and the barrier parameter `mu`: −(∇φ_μ + Jᵀy) and
+    /// −rows.
+    fn rhs(&self, it: &Iterate, rows: &[f64], mu: f64) -> Rhs {
         let n = self.layout.n;
-        let mut g = self.barrier_gradient(&it.p, self.mu);
+        let mut g = self.barrier_gradient(&it.p, mu);
         self.structure
             .jacobian
             .add_transpose_times(&it.y, &mut g[..n]);
@@ -541,19 +561,20 @@ impl<'a, N: Nlp> Ipm<'a, N> {
         }
     }
 
-    /// The bound-multiplier steps of a primal step Δp:
-    /// Δz_L = μ/(p − p_L) − z_L − z_L Δp/(p − p_L) and its upper twin.
-    fn multiplier_steps(&self, it: &Iterate, dp: &[f64]) -> (Vec<f64>, Vec<f64>) {
+    /// The bound-multiplier steps of a primal step Δp at the barrier
+    /// parameter `mu`: Δz_L = μ/(p − p_L) − z_L − z_L Δp/(p − p_L) and its
+    /// upper twin.
+    fn multiplier_steps(&self, it: &Iterate, dp: &[f64], mu: f64) -> (Vec<f64>, Vec<f64>) {
         let mut dzl = vec![0.0; dp.len()];
         let mut dzu = vec![0.0; dp.len()];
         for (i, b) in self.layout.bounds.iter().enumerate() {
             if b.lo.is_finite() {
                 let gap = it.p[i] - b.lo;
-                dzl[i] = (self.mu - it.zl[i] * (gap + dp[i])) / gap;
+                dzl[i] = (mu - it.zl[i] * (gap + dp[i])) / gap;
             }
             if b.hi.is_finite() {
                 let gap = b.hi - it.p[i];
-                dzu[i] = (self.mu - it.zu[i] * (gap - dp[i])) / gap;
+                dzu[i] = (mu - it.zu[i] * (gap - dp[i])) / gap;
             }
         }
         (dzl, dzu)
@@ -624,6 +645,7 @@ impl<'a, N: Nlp> Ipm<'a, N> {
         let theta_scale = values.theta.max(1.0);
         let theta_min = 1e-4 * theta_scale;
         self.filter = Filter::new(1e4 * theta_scale);
+        self.rule = (!restoring).then(Adaptive::free);
         let mut tau = TAU_MIN.max(1.0 - self.mu);
         let mut short_steps = 0;
         let mut last_restoration = None;
@@ -641,10 +663,7 @@ impl<'a, N: Nlp> Ipm<'a, N> {
             if self.iterations >= budget {
                 return self.finish(it, Some(values), Status::MaxIterations);
             }
-            while self.mu > tolerance / 10.0
-                && self.error(&it, &values, self.mu) <= KAPPA_EPSILON * self.mu
-            {
-                self.mu = (tolerance / 10.0).max((KAPPA_MU * self.mu).min(self.mu.powf(THETA_MU)));
+            if self.update_barrier(&it, &values) {
                 tau = TAU_MIN.max(1.0 - self.mu);
                 self.filter.clear();
             }
@@ -657,7 +676,11 @@ impl<'a, N: Nlp> Ipm<'a, N> {
             if let Err(message) = self.structure.factor(sigma_x, sigma_s, self.mu) {
                 return self.finish(it, Some(values), Status::Failed(message));
             }
-            let rhs = self.rhs(&it, &values.e);
+            if self.rule.as_ref().is_some_and(Adaptive::is_free) && self.probe(&it, &values) {
+                tau = TAU_MIN.max(1.0 - self.mu);
+                self.filter.clear();
+            }
+            let rhs = self.rhs(&it, &values.e, self.mu);
             let step = self.structure.kkt.solve(&rhs);
             let accepted = self.line_search(&it, &values, &rhs, step, tau, theta_min);
             short_steps = match &accepted {
@@ -705,6 +728,9 @@ impl<'a, N: Nlp> Ipm<'a, N> {
                             self.iterations += used;
                             self.restoration_iterations += used;
                             last_restoration = Some(self.iterations);
+                            if let Some(rule) = &mut self.rule {
+                                *rule = Adaptive::free();
+                            }
                             it = self.recentred(p);
                             let Some(v) = self.values(&it.p) else {
                                 return self.finish(
@@ -725,6 +751,64 @@ impl<'a, N: Nlp> Ipm<'a, N> {
             }
             self.differentiate(&it.p[..self.layout.n]);
         }
+    }
+
+    /// The barrier parameter before an iteration's factorization; whether
+    /// it changed. In the adaptive rule's free mode: the fixed mode's start
+    /// where the optimality error has not fallen enough. In the fixed mode,
+    /// and under the monotone rule: μ decreased while the barrier problem
+    /// is solved to κ_ε μ, unless the error has fallen below the fixed
+    /// mode's reference, which frees the rule again.
+    fn update_barrier(&mut self, it: &Iterate, values: &Values) -> bool {
+        let tolerance = self.options.tolerance;
+        let error = self.error(it, values, 0.0);
+        if let Some(rule) = self.rule.as_mut().filter(|rule| rule.is_free()) {
+            if rule.progressing(error) {
+                return false;
+            }
+            let mean = self.layout.mean_complementarity(&it.p, &it.zl, &it.zu);
+            self.mu = barrier::fixed_start(self.mu, mean.unwrap_or(0.0), tolerance);
+            return true;
+        }
+        let mut changed = false;
+        while self.mu > tolerance / 10.0
+            && self.error(it, values, self.mu) <= KAPPA_EPSILON * self.mu
+        {
+            if self.rule.as_mut().is_some_and(|rule| rule.frees(error)) {
+                break;
+            }
+            self.mu = barrier::decreased(self.mu, tolerance);
+            changed = true;
+        }
+        changed
+    }
+
+    /// The free mode's μ for this iteration's step; whether it changed.
+    /// Mehrotra's probing heuristic on the affine-scaling step (the step
+    /// at μ = 0 from the factorization just made, without iterative
+    /// refinement: it only sets μ), safeguarded by the optimality error,
+    /// never above the last μ nor below ε/10.
+    fn probe(&mut self, it: &Iterate, values: &Values) -> bool {
+        let rhs = self.rhs(it, &values.e, 0.0);
+        let dp = Self::primal(&self.structure.kkt.estimate(&rhs));
+        let (dzl, dzu) = self.multiplier_steps(it, &dp, 0.0);
+        let alpha_p = self.primal_fraction(&it.p, &dp, 1.0);
+        let alpha_z = Self::dual_fraction(&[&it.zl, &it.zu], &[&dzl, &dzu], 1.0);
+        let now = self.layout.mean_complementarity(&it.p, &it.zl, &it.zu);
+        let after = self.layout.mean_complementarity(
+            &Self::moved(&it.p, &dp, alpha_p),
+            &Self::moved(&it.zl, &dzl, alpha_z),
+            &Self::moved(&it.zu, &dzu, alpha_z),
+        );
+        let (Some(now), Some(after)) = (now, after) else {
+            return false;
+        };
+        let mu = barrier::probed(now, after, self.error(it, values, 0.0))
+            .max(self.options.tolerance / 10.0)
+            .min(self.mu);
+        let changed = mu != self.mu;
+        self.mu = mu;
+        changed
     }
 
     /// Whether `it` solves the problem to [`ACCEPTABLE_TOLERANCE`].
@@ -843,7 +927,7 @@ impl<'a, N: Nlp> Ipm<'a, N> {
         if Self::tiny(&it.p, &dp) {
             let trial = Self::moved(&it.p, &dp, alpha_max);
             let trial_values = self.values(&trial)?;
-            let (dzl, dzu) = self.multiplier_steps(it, &dp);
+            let (dzl, dzu) = self.multiplier_steps(it, &dp, self.mu);
             return Some(Accepted {
                 p: trial,
                 values: trial_values,
@@ -872,7 +956,7 @@ impl<'a, N: Nlp> Ipm<'a, N> {
                         self.filter
                             .add((1.0 - GAMMA_THETA) * theta, phi - GAMMA_PHI * theta);
                     }
-                    let (dzl, dzu) = self.multiplier_steps(it, &dp);
+                    let (dzl, dzu) = self.multiplier_steps(it, &dp, self.mu);
                     return Some(Accepted {
                         p: trial,
                         values: trial_values,
@@ -945,7 +1029,7 @@ impl<'a, N: Nlp> Ipm<'a, N> {
                     self.filter
                         .add((1.0 - GAMMA_THETA) * theta, phi - GAMMA_PHI * theta);
                 }
-                let (dzl, dzu) = self.multiplier_steps(it, &dp);
+                let (dzl, dzu) = self.multiplier_steps(it, &dp, self.mu);
                 return Some(Accepted {
                     p,
                     values: soc_values,

@@ -500,11 +500,11 @@ impl Kkt {
     /// solution against K itself (which takes out its ρ) until the backward
     /// error is at most [`REFINED`], falls by less than half in a step, or
     /// [`MAX_REFINEMENT`] steps have run.
-    fn solve_reduced(&mut self, b: &[f64]) -> Vec<f64> {
+    fn solve_reduced(&mut self, b: &[f64], max_refinement: usize) -> Vec<f64> {
         let mut v = b.to_vec();
         self.solve_factored(&mut v);
         let mut last = f64::INFINITY;
-        for _ in 0..MAX_REFINEMENT {
+        for _ in 0..max_refinement {
             let (mut correction, error) = self.residual(&v, b);
             if error <= REFINED || error > 0.5 * last {
                 break;
@@ -546,6 +546,17 @@ impl Kkt {
 
     /// The step for `rhs` with the last factorization.
     pub(super) fn solve(&mut self, rhs: &Rhs) -> Step {
+        self.step(rhs, MAX_REFINEMENT)
+    }
+
+    /// The step for `rhs` of the factored matrix itself, ρ included and
+    /// unrefined: an estimate, for the barrier parameter's probing.
+    pub(super) fn estimate(&mut self, rhs: &Rhs) -> Step {
+        self.step(rhs, 0)
+    }
+
+    /// The step for `rhs`, refined in at most `max_refinement` steps.
+    fn step(&mut self, rhs: &Rhs, max_refinement: usize) -> Step {
         let n = self.n;
         let mut b = rhs.x.clone();
         b.extend(self.equalities.iter().map(|&r| rhs.rows[r]));
@@ -556,7 +567,7 @@ impl Kkt {
                 .zip(&self.a)
                 .map(|((&r, rs), a)| rhs.rows[r] + rs / a),
         );
-        let v = self.solve_reduced(&b);
+        let v = self.solve_reduced(&b, max_refinement);
         let mut y = vec![0.0; rhs.rows.len()];
         for (i, &r) in self.equalities.iter().chain(&self.inequalities).enumerate() {
             y[r] = v[n + i];

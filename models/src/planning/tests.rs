@@ -257,13 +257,13 @@ fn wafer_cases_plan_to_the_readmes_figures() {
     let figures = [
         Figures {
             tf_s: 1.707,
-            iterations: Some(27),
+            iterations: Some(22),
             ratios: &[("jerk", 1.001), ("tcp_acceleration", 1.001)],
             clearance_m: 0.0099,
         },
         Figures {
             tf_s: 2.551,
-            iterations: Some(30),
+            iterations: Some(23),
             ratios: &[("jerk", 1.001), ("tcp_acceleration", 1.001)],
             clearance_m: 0.0037,
         },
@@ -301,9 +301,9 @@ fn assert_unregularized(case: u8, tf_s: f64, jerk: f64) {
 
 #[test]
 fn without_regularization_a_wafer_plan_is_shorter_and_rings_between_the_knots() {
-    // t_f 2.293 s against the regularized 2.557 s, the jerk up to 34 % over
+    // t_f 2.384 s against the regularized 2.557 s, the jerk up to 48 % over
     // its limit between the knots (README).
-    assert_unregularized(2, 2.293, 1.34);
+    assert_unregularized(2, 2.384, 1.48);
 }
 
 #[test]
@@ -316,10 +316,10 @@ fn without_regularization_wafer_case_1_converges_shorter_and_rings_between_the_k
 #[test]
 fn ur16e_plans_around_the_obstacle_to_the_readmes_figures() {
     let figures = Figures {
-        tf_s: 0.9625,
-        iterations: Some(37),
-        ratios: &[("velocity", 1.001), ("torque", 0.34)],
-        clearance_m: 0.006,
+        tf_s: 0.9373,
+        iterations: Some(31),
+        ratios: &[("velocity", 1.001), ("torque", 0.28)],
+        clearance_m: 0.0053,
     };
     assert_figures("UR16e", &examples::ur16e_obstacle(), &figures);
 }
