@@ -94,8 +94,9 @@ const PRIMAL_REGULARIZATION: f64 = 3e-7;
 
 /// A solve is refined until its backward error is at most this … (on the
 /// bundled plans 10⁻¹⁴ costs the wafer cases 5–6 % more instructions for
-/// the same iterations; 10⁻¹⁰ saves them 2–5 % but takes one iteration
-/// more on case 1 and on the UR16e)
+/// the same iterations; 10⁻¹⁰, IPOPT's bound on the residual ratio, saves
+/// 2–6 % with the adaptive barrier rule at the same iterations, but leaves
+/// steps of the small test systems 10⁻¹⁰ from the unregularized matrix's)
 const REFINED: f64 = 1e-12;
 /// … in at most this many steps.
 const MAX_REFINEMENT: usize = 5;

@@ -228,13 +228,20 @@ pub enum SolveError {
     Invalid(String),
 }
 
-/// The barrier parameter of a warm start: near the μ a converged solve
-/// ends at (10⁻⁹), so that few barrier updates are left to make.
-const WARM_BARRIER: f64 = 1e-8;
+/// The barrier parameter of a warm start at the tolerance ε: the μ a
+/// converged solve ends at (ε/10, the barrier's floor), so that no
+/// barrier update is left to make. Measured with the adaptive barrier
+/// rule and [`WARM_BOUND_PUSH`] on the bundled plans' refinement rounds and
+/// the warm re-plan of wafer case 1 (goal moved by 1 % of the travel): μ₀
+/// = 10⁻⁹ and 3·10⁻⁹ take 22, 23, 31 and 8 iterations; 10⁻⁸ 22, 23, 31
+/// and 9; 10⁻⁷ 23, 23, 30 and 11; 10⁻⁶ 22, 24, 31 and 12.
+fn warm_barrier(tolerance: f64) -> f64 {
+    tolerance / 10.0
+}
 
 /// How far a warm start is pushed inside its bounds, which also floors its
-/// bound multipliers ([`nlp::Options::bound_push`]). Far more than
-/// [`WARM_BARRIER`]: a refinement round's start breaks the constraints its
+/// bound multipliers ([`nlp::Options::bound_push`]). Far more than its
+/// μ₀: a refinement round's start breaks the constraints its
 /// margins moved, and with the slacks and multipliers of those rows
 /// within 10⁻⁶ of zero its first Newton steps were short (on wafer case
 /// 1's second round the fraction-to-the-boundary rule allowed α = 0.216
@@ -242,10 +249,11 @@ const WARM_BARRIER: f64 = 1e-8;
 /// steps; the UR16e's second round still starts with steps of α 0.05–0.8,
 /// limited by the slacks of collision and speed rows at knots 9 to 11).
 /// Measured on the bundled plans' refinements and on the warm re-plan of
-/// wafer case 1 (goal moved by 1 % of the travel), with μ₀ = 10⁻⁸: every
-/// push from 3·10⁻⁵ to 10⁻³ takes 27–28, 29–30, 37–39 and 9–11
-/// iterations, against 31, 33, 40 and 16 with push = μ₀ = 10⁻⁶; μ₀ = 10⁻⁶
-/// or 10⁻⁷ with the same pushes is worse on some plan.
+/// wafer case 1, with the monotone barrier rule and μ₀ = 10⁻⁸: every
+/// push from 3·10⁻⁵ to 10⁻³ took 27–28, 29–30, 37–39 and 9–11
+/// iterations, against 31, 33, 40 and 16 with push = μ₀ = 10⁻⁶. With the
+/// adaptive rule and μ₀ = 10⁻⁹: 10⁻⁴ takes 22, 23, 31 and 9; 3·10⁻⁴ 22,
+/// 23, 31 and 8; 10⁻³ 21, 24, 31 and 10.
 const WARM_BOUND_PUSH: f64 = 3e-4;
 
 /// Solves `problem` from `guess`, then refines it until its constraints
@@ -280,7 +288,7 @@ pub fn solve<M: Model>(
     let mut z = z;
     let (status, sampled) = loop {
         if multipliers.is_some() {
-            ipm.initial_barrier = WARM_BARRIER;
+            ipm.initial_barrier = warm_barrier(options.tolerance);
             ipm.bound_push = WARM_BOUND_PUSH;
         }
         let solution = solver.solve(&nlp, Start { x: z, multipliers }, &ipm);
