@@ -14,9 +14,11 @@ Its problem is solved twice:
     --scenario-bin, by default target/release/scenario in the repository.
     settle's solve time covers the whole `solve` call (models/src/planning/
     solver.rs): every solve, the refinement's included, and the checks on
-    500 samples between the knots; its first round ("rounds"[0]) is the
-    transcription's optimum with the limits at the knots only, the problem
-    IPOPT solves here.
+    500 samples between the knots; its first round ("rounds"[0]) solves the
+    problem IPOPT solves here, the transcription with the limits at the knots
+    only, to an optimality error of 1e-5 (a round before the last ends there
+    when its limits are exceeded between the knots, as they are on every
+    bundled plan).
 (b) by IPOPT through CasADi's nlpsol (SX expressions, exact Hessian, IPOPT's
     default options and linear solver, MUMPS) on the transcription settle
     makes (models/src/planning/task.rs, arm.rs, workcell.rs, transcription.rs):
@@ -810,7 +812,8 @@ def table(result: dict) -> str:
         "ratio: CasADi's solve time / settle's",
         (
             f"t_f: (CasADi − settle)/settle = {result['tf_relative_difference']:+.2e};"
-            f" against settle's first solve ({len(settle['rounds'])} in all, limits at the knots only)"
+            f" against settle's first round ({len(settle['rounds'])} in all, limits at the knots only,"
+            " ended at an optimality error of 1e-5)"
             f" {result['first_round_tf_relative_difference']:+.2e}"
         ),
         f"target, settle ≤ {SETTLE_TARGET_S * 1e3:.0f} ms and faster than CasADi: {met}",

@@ -189,6 +189,9 @@ pub enum Status {
     Infeasible,
     /// The iteration limit came first.
     MaxIterations,
+    /// The caller's test ended the iteration early
+    /// ([`Solver::solve_until`]).
+    Stopped,
     /// A numerical failure: the message says which.
     Failed(String),
 }

@@ -33,11 +33,11 @@ fn plan_json_reports_the_wafer_case_1_solution() {
         assert!(v.get(key).is_some(), "{key} missing from {v}");
     }
     assert_eq!(v["status"], "converged");
-    // The README's figures: 1.707 s in 22 iterations over two solves, the
+    // The README's figures: 1.707 s in 18 iterations over two solves, the
     // first to IPOPT's 1.70391 s.
     let tf = v["tf_s"].as_f64().unwrap();
     assert!((tf / 1.707 - 1.0).abs() < 0.005, "{v}");
-    assert_eq!(v["iterations"].as_u64(), Some(22), "{v}");
+    assert_eq!(v["iterations"].as_u64(), Some(18), "{v}");
     let rounds = v["rounds"].as_array().unwrap();
     assert_eq!(rounds.len(), 2, "{v}");
     let first = rounds[0]["tf_s"].as_f64().unwrap();

@@ -61,12 +61,27 @@ impl Solver {
     /// Solves `nlp` from `start`, reusing the last solve's structure when
     /// `nlp` has the same.
     pub fn solve<N: Nlp>(&mut self, nlp: &N, start: Start, options: &Options) -> Solution {
+        self.solve_until(nlp, start, options, &mut |_, _| false)
+    }
+
+    /// [`Solver::solve`], ended early, with [`Status::Stopped`], at the
+    /// first iterate after the start for which `stop(x, error)` holds
+    /// (`error` its optimality error, the quantity the tolerance bounds).
+    pub fn solve_until<N: Nlp>(
+        &mut self,
+        nlp: &N,
+        start: Start,
+        options: &Options,
+        stop: &mut dyn FnMut(&[f64], f64) -> bool,
+    ) -> Solution {
         let reused = self.structure.take();
         let mut ipm = match Ipm::new(nlp, options, reused) {
             Ok(ipm) => ipm,
             Err(message) => return Ipm::<N>::failure(start, message),
         };
-        let solution = ipm.run(start, &mut |_| false, false, options.max_iterations);
+        let n = ipm.layout.n;
+        let mut stop_at_x = |p: &[f64], error: f64| stop(&p[..n], error);
+        let solution = ipm.run(start, &mut stop_at_x, false, options.max_iterations);
         self.structure = Some(ipm.structure);
         solution
     }
@@ -620,13 +635,13 @@ impl<'a, N: Nlp> Ipm<'a, N> {
         p.iter().zip(dp).map(|(v, d)| v + alpha * d).collect()
     }
 
-    /// Runs the iteration from `start`; `stop(p)` ends it early (the
-    /// restoration phase's return test); `restoring`: this is the
+    /// Runs the iteration from `start`; `stop(p, error)` ends it early
+    /// (the restoration phase's return test, a caller's own); `restoring`: this is the
     /// restoration problem, which has no restoration of its own.
     pub(super) fn run(
         &mut self,
         start: Start,
-        stop: &mut dyn FnMut(&[f64]) -> bool,
+        stop: &mut dyn FnMut(&[f64], f64) -> bool,
         restoring: bool,
         budget: usize,
     ) -> Solution {
@@ -652,13 +667,12 @@ impl<'a, N: Nlp> Ipm<'a, N> {
         let tolerance = self.options.tolerance;
         loop {
             let violation = values.e.iter().fold(0.0f64, |m, e| m.max(e.abs()));
-            if self.error(&it, &values, 0.0) <= tolerance
-                && violation <= self.options.feasibility_tolerance
-            {
+            let error = self.error(&it, &values, 0.0);
+            if error <= tolerance && violation <= self.options.feasibility_tolerance {
                 return self.finish(it, Some(values), Status::Optimal);
             }
-            if self.iterations > 0 && stop(&it.p) {
-                return self.finish(it, Some(values), Status::Optimal);
+            if self.iterations > 0 && stop(&it.p, error) {
+                return self.finish(it, Some(values), Status::Stopped);
             }
             if self.iterations >= budget {
                 return self.finish(it, Some(values), Status::MaxIterations);

@@ -152,7 +152,7 @@ pub(super) fn restore<N: Nlp>(
     let feasible = outer.options().feasibility_tolerance;
     let mut returned = None;
     let slacks = n + 2 * m;
-    let mut stop = |v: &[f64]| {
+    let mut stop = |v: &[f64], _error: f64| {
         let mut primal = v[..n].to_vec();
         primal.extend_from_slice(&v[slacks..]);
         let Some(values) = outer.values(&primal) else {

@@ -150,6 +150,32 @@ fn hock_schittkowski_71_reaches_its_known_optimum() {
 }
 
 /// min (x − 2)² with x ≤ 1: the optimum sits on the bound, z_U = 2.
+/// A solve ended by its caller's test stops at the first iterate that
+/// passes it, with that iterate's error, and is reported as stopped.
+#[test]
+fn a_solve_until_a_test_holds_stops_at_the_first_iterate_that_passes_it() {
+    let nlp = Dense::<_, 4>(Hs071);
+    let full = solve(&nlp, cold(vec![1.0, 5.0, 5.0, 1.0]), &Options::default());
+    let mut errors = Vec::new();
+    let stopped = Solver::default().solve_until(
+        &nlp,
+        cold(vec![1.0, 5.0, 5.0, 1.0]),
+        &Options::default(),
+        &mut |x, error| {
+            assert_eq!(x.len(), 4, "the test sees x without the slacks");
+            errors.push(error);
+            error <= 1e-3
+        },
+    );
+    assert_eq!(stopped.status, Status::Stopped, "{stopped:?}");
+    let last = *errors.last().unwrap();
+    assert!(last <= 1e-3 && errors[..errors.len() - 1].iter().all(|e| *e > 1e-3));
+    // Called once per iteration after the start, the same iterations as
+    // the full solve's first ones.
+    assert_eq!(errors.len(), stopped.iterations);
+    assert!(stopped.iterations < full.iterations);
+}
+
 struct AtBound;
 
 impl Small for AtBound {

@@ -8,6 +8,8 @@
 //! margins ← none (a warm start: the previous solution's)
 //! repeat:
 //!     z ← the NLP's solution from z, every constraint moved in by its margin
+//!         (a round before the last ends early, once its optimality error
+//!         is below 10⁻⁵, where the check below already fails there)
 //!     sample the interpolated solution at evenly spaced times between the
 //!         knots; stop when every constraint holds there within the
 //!         refinement tolerance (10⁻³ of its scale), or after the last round
@@ -256,6 +258,20 @@ fn warm_barrier(tolerance: f64) -> f64 {
 /// 23, 31 and 8; 10⁻³ 21, 24, 31 and 10.
 const WARM_BOUND_PUSH: f64 = 3e-4;
 
+/// A round that is not the last is checked between the knots once, when
+/// its optimality error first falls below this, and ends there if a
+/// constraint is exceeded: its margins will move and the next round solve
+/// again, so the iterations that would converge it to the tolerance are
+/// wasted. Measured on wafer case 1, case 2, the UR16e and the warm
+/// re-plan of case 1 (goal moved by 1 % of the travel): converging every
+/// round takes 22, 23, 31 and 8 iterations; checking at 10⁻⁶ 20, 22, 30;
+/// at 10⁻⁵ 18, 21, 29 and 5, the refined t_f within 10⁻⁴ relative of the
+/// fully converged rounds'; at 10⁻⁴ 18, 20, 28 and 5, case 1 in three
+/// rounds, its t_f 1.2·10⁻⁴ longer; at 10⁻³ 16, 20, 28, the UR16e in
+/// four rounds and 1.1·10⁻³ off, its margins taken from a point still
+/// far from the round's solution.
+const EARLY_CHECK: f64 = 1e-5;
+
 /// Solves `problem` from `guess`, then refines it until its constraints
 /// hold between the knots (see the module).
 pub fn solve<M: Model>(
@@ -291,7 +307,17 @@ pub fn solve<M: Model>(
             ipm.initial_barrier = warm_barrier(options.tolerance);
             ipm.bound_push = WARM_BOUND_PUSH;
         }
-        let solution = solver.solve(&nlp, Start { x: z, multipliers }, &ipm);
+        let target = options.refinement_tolerance;
+        let last = rounds.len() + 1 >= options.refinement_rounds;
+        let mut checked = false;
+        let mut exceeded = |x: &[f64], error: f64| {
+            if last || checked || error > EARLY_CHECK {
+                return false;
+            }
+            checked = true;
+            t.between_knots(x, options.dense_samples).worst.max() > target
+        };
+        let solution = solver.solve_until(&nlp, Start { x: z, multipliers }, &ipm, &mut exceeded);
         iterations += solution.iterations;
         z = solution.x;
         multipliers = Some(solution.multipliers);
@@ -302,12 +328,13 @@ pub fn solve<M: Model>(
             between_knots: sampled.worst.max(),
         });
         let status = match solution.status {
-            nlp::Status::Optimal => Status::Converged,
+            // Stopped: a limit is exceeded between the knots at z, which
+            // the test below finds again and refines.
+            nlp::Status::Optimal | nlp::Status::Stopped => Status::Converged,
             nlp::Status::Infeasible => Status::Infeasible,
             nlp::Status::MaxIterations => Status::MaxIterations,
             nlp::Status::Failed(message) => Status::Failed(message),
         };
-        let target = options.refinement_tolerance;
         if status != Status::Converged
             || sampled.worst.max() <= target
             || rounds.len() >= options.refinement_rounds

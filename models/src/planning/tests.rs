@@ -257,15 +257,15 @@ fn wafer_cases_plan_to_the_readmes_figures() {
     let figures = [
         Figures {
             tf_s: 1.707,
-            iterations: Some(22),
+            iterations: Some(18),
             ratios: &[("jerk", 1.001), ("tcp_acceleration", 1.001)],
             clearance_m: 0.0099,
         },
         Figures {
             tf_s: 2.551,
-            iterations: Some(23),
+            iterations: Some(21),
             ratios: &[("jerk", 1.001), ("tcp_acceleration", 1.001)],
-            clearance_m: 0.0037,
+            clearance_m: 0.0134,
         },
     ];
     for (case, figures) in [1, 2].into_iter().zip(&figures) {
@@ -317,7 +317,7 @@ fn without_regularization_wafer_case_1_converges_shorter_and_rings_between_the_k
 fn ur16e_plans_around_the_obstacle_to_the_readmes_figures() {
     let figures = Figures {
         tf_s: 0.9373,
-        iterations: Some(31),
+        iterations: Some(29),
         ratios: &[("velocity", 1.001), ("torque", 0.28)],
         clearance_m: 0.0053,
     };
