@@ -3,7 +3,8 @@
 //! `models::planning::examples`, the bundled `scenarios/plan_*.toml`), each
 //! from the straight-line guess with t_f = 10 s, and a warm re-plan of
 //! wafer case 1: its goal moved by 1 % of the travel, started from the
-//! original solution and its multipliers. The seed reports 0.6 s (case 1) and
+//! original solution and its multipliers, on the [`Planner`] that solved
+//! the original (which keeps the KKT matrix's analysis). The seed reports 0.6 s (case 1) and
 //! 0.9 s (case 2) with CasADi + IPOPT for its own geometry, after a 2.6 s
 //! one-time initialization of the automatic differentiation (which this
 //! planner does not need).
@@ -15,7 +16,7 @@ use std::time::Duration;
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use models::planning::examples::{self, Example};
-use models::planning::{Guess, solve};
+use models::planning::{Guess, Planner, solve};
 
 fn straight_line(example: &Example) -> impl Fn() -> f64 + '_ {
     let problem = example
@@ -51,7 +52,10 @@ fn planning(c: &mut Criterion) {
         .problem(&example.robot, example.tool_m, &example.from, &example.to)
         .unwrap();
     let options = example.task.options();
-    let previous = solve(&problem, Guess::StraightLine { tf_s: 10.0 }, &options).unwrap();
+    let mut planner = Planner::default();
+    let previous = planner
+        .plan(&problem, Guess::StraightLine { tf_s: 10.0 }, &options)
+        .unwrap();
     let moved: Vec<f64> = example
         .from
         .iter()
@@ -64,7 +68,8 @@ fn planning(c: &mut Criterion) {
         .unwrap();
     group.bench_function("wafer_case1_n30_warm_goal_moved_1pct", |b| {
         b.iter(|| {
-            solve(black_box(&replan), Guess::Previous(&previous), &options)
+            planner
+                .plan(black_box(&replan), Guess::Previous(&previous), &options)
                 .unwrap()
                 .tf_s
         })

@@ -26,7 +26,8 @@
 //!   torque, torque rate) in a [`Workcell`] of spheres (Fig. 5.1, 5.7).
 //! - [`solve`]: the planner, from a straight line or a previous
 //!   [`Solution`] ([`Guess`]), with a [`Report`] of iterations, refinement
-//!   rounds, violations at and between the knots and time.
+//!   rounds, violations at and between the knots and time; a [`Planner`]
+//!   keeps the KKT matrix's analysis from one plan to the next.
 //! - [`Trajectory`]: the interpolated solution as a
 //!   [`Reference`](crate::Reference).
 //! - [`ArmTask`]: an arm's planning task as a scenario file writes it,
@@ -67,7 +68,7 @@ pub use arm::{JerkArm, JointLimits};
 pub use chebyshev::Grid;
 pub use problem::{Bound, Model, Needed, PathConstraint, Problem};
 pub use solver::{
-    Guess, PlanOptions, Report, Round, Solution, SolveError, Status, Violations, solve,
+    Guess, PlanOptions, Planner, Report, Round, Solution, SolveError, Status, Violations, solve,
 };
 pub use task::{ArmPlan, ArmTask, Planned, TaskError};
 pub use trajectory::Trajectory;

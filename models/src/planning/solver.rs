@@ -279,6 +279,38 @@ pub fn solve<M: Model>(
     guess: Guess<'_>,
     options: &PlanOptions,
 ) -> Result<Solution, SolveError> {
+    Planner::default().plan(problem, guess, options)
+}
+
+/// A planner that keeps, from one plan to the next, what depends on the
+/// transcribed problem's structure alone (its KKT matrix's pattern, AMD
+/// ordering and symbolic factorization: [`nlp::Solver`]). Re-planning a
+/// problem of the same size and constraints (a moved goal, new limits)
+/// skips that analysis; each plan is the one [`solve`] gives, to the bit.
+#[derive(Default)]
+pub struct Planner {
+    solver: nlp::Solver,
+}
+
+impl Planner {
+    /// [`solve`] on this planner's kept structure.
+    pub fn plan<M: Model>(
+        &mut self,
+        problem: &Problem<M>,
+        guess: Guess<'_>,
+        options: &PlanOptions,
+    ) -> Result<Solution, SolveError> {
+        plan(&mut self.solver, problem, guess, options)
+    }
+}
+
+/// The planner's loop (see the module) on `solver`.
+fn plan<M: Model>(
+    solver: &mut nlp::Solver,
+    problem: &Problem<M>,
+    guess: Guess<'_>,
+    options: &PlanOptions,
+) -> Result<Solution, SolveError> {
     let start = Instant::now();
     problem.check().map_err(SolveError::Invalid)?;
     let t = Transcription::new(problem);
@@ -298,7 +330,6 @@ pub fn solve<M: Model>(
         max_iterations: options.max_iterations,
         ..nlp::Options::default()
     };
-    let mut solver = nlp::Solver::default();
     let mut rounds = Vec::new();
     let mut iterations = 0;
     let mut z = z;

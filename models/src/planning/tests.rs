@@ -324,6 +324,28 @@ fn ur16e_plans_around_the_obstacle_to_the_readmes_figures() {
     assert_figures("UR16e", &examples::ur16e_obstacle(), &figures);
 }
 
+/// A planner that kept the structure of a first plan gives a second
+/// problem of the same structure the plan a fresh planner gives, to the
+/// bit.
+#[test]
+fn a_planner_that_kept_its_structure_plans_as_a_fresh_one() {
+    let (v, a, j) = (1.0, 2.0, 10.0);
+    let guess = Guess::StraightLine { tf_s: 10.0 };
+    let options = PlanOptions::default();
+    let mut planner = Planner::default();
+    planner
+        .plan(&triple_integrator(20, 1.0, v, a, j), guess, &options)
+        .unwrap();
+    let moved = triple_integrator(20, 1.5, v, a, j);
+    let kept = planner.plan(&moved, guess, &options).unwrap();
+    let fresh = solve(&moved, guess, &options).unwrap();
+    assert_eq!(kept.report.status, Status::Converged);
+    assert_eq!(kept.tf_s.to_bits(), fresh.tf_s.to_bits());
+    assert_eq!(kept.states, fresh.states);
+    assert_eq!(kept.controls, fresh.controls);
+    assert_eq!(kept.report.iterations, fresh.report.iterations);
+}
+
 #[test]
 fn a_previous_solution_warm_starts_another_degree() {
     let (distance, v, a, j) = (1.0, 1.0, 2.0, 10.0);
