@@ -48,7 +48,8 @@ pub(super) fn decreased(mu: f64, tolerance: f64) -> f64 {
 /// 6·10⁻³ in the first step, the violation rose from 10⁻¹¹ to 3·10³ and
 /// two restorations followed. Measured, with the coarse solve (N = 20),
 /// the warm-started and the cold N = 30 solves of that test and the
-/// bundled wafer case 1, case 2 and UR16e plans: 42, 54, 46 and 22, 23,
+/// bundled wafer case 1, case 2 and UR16e plans (every refinement round
+/// converged to the tolerance): 42, 54, 46 and 22, 23,
 /// 32 iterations without the safeguard; 62, 22, 27 and 22, 23, 31 at
 /// 10⁻³; 59, 22, 28 and 24, 26, 31 at 10⁻²; the monotone rule alone 59,
 /// 26, 32 and 27, 30, 37.

@@ -8,8 +8,8 @@
 //! margins ← none (a warm start: the previous solution's)
 //! repeat:
 //!     z ← the NLP's solution from z, every constraint moved in by its margin
-//!         (a round before the last ends early, once its optimality error
-//!         is below 10⁻⁵, where the check below already fails there)
+//!         (a round before the last ends early where, once its optimality
+//!         error is below 10⁻⁵, the check below already fails)
 //!     sample the interpolated solution at evenly spaced times between the
 //!         knots; stop when every constraint holds there within the
 //!         refinement tolerance (10⁻³ of its scale), or after the last round
@@ -233,8 +233,9 @@ pub enum SolveError {
 /// The barrier parameter of a warm start at the tolerance ε: the μ a
 /// converged solve ends at (ε/10, the barrier's floor), so that no
 /// barrier update is left to make. Measured with the adaptive barrier
-/// rule and [`WARM_BOUND_PUSH`] on the bundled plans' refinement rounds and
-/// the warm re-plan of wafer case 1 (goal moved by 1 % of the travel): μ₀
+/// rule, [`WARM_BOUND_PUSH`] and every round converged to the tolerance,
+/// on the bundled plans' refinement rounds and the warm re-plan of wafer
+/// case 1 (goal moved by 1 % of the travel): μ₀
 /// = 10⁻⁹ and 3·10⁻⁹ take 22, 23, 31 and 8 iterations; 10⁻⁸ 22, 23, 31
 /// and 9; 10⁻⁷ 23, 23, 30 and 11; 10⁻⁶ 22, 24, 31 and 12.
 fn warm_barrier(tolerance: f64) -> f64 {
@@ -254,8 +255,8 @@ fn warm_barrier(tolerance: f64) -> f64 {
 /// wafer case 1, with the monotone barrier rule and μ₀ = 10⁻⁸: every
 /// push from 3·10⁻⁵ to 10⁻³ took 27–28, 29–30, 37–39 and 9–11
 /// iterations, against 31, 33, 40 and 16 with push = μ₀ = 10⁻⁶. With the
-/// adaptive rule and μ₀ = 10⁻⁹: 10⁻⁴ takes 22, 23, 31 and 9; 3·10⁻⁴ 22,
-/// 23, 31 and 8; 10⁻³ 21, 24, 31 and 10.
+/// adaptive rule, μ₀ = 10⁻⁹ and every round converged: 10⁻⁴ takes 22, 23,
+/// 31 and 9; 3·10⁻⁴ 22, 23, 31 and 8; 10⁻³ 21, 24, 31 and 10.
 const WARM_BOUND_PUSH: f64 = 3e-4;
 
 /// A round that is not the last is checked between the knots once, when
