@@ -677,7 +677,7 @@ impl<'a, N: Nlp> Ipm<'a, N> {
             if self.iterations >= budget {
                 return self.finish(it, Some(values), Status::MaxIterations);
             }
-            if self.update_barrier(&it, &values) {
+            if self.update_barrier(&it, &values, error) {
                 tau = TAU_MIN.max(1.0 - self.mu);
                 self.filter.clear();
             }
@@ -690,7 +690,8 @@ impl<'a, N: Nlp> Ipm<'a, N> {
             if let Err(message) = self.structure.factor(sigma_x, sigma_s, self.mu) {
                 return self.finish(it, Some(values), Status::Failed(message));
             }
-            if self.rule.as_ref().is_some_and(Adaptive::is_free) && self.probe(&it, &values) {
+            if self.rule.as_ref().is_some_and(Adaptive::is_free) && self.probe(&it, &values, error)
+            {
                 tau = TAU_MIN.max(1.0 - self.mu);
                 self.filter.clear();
             }
@@ -767,15 +768,15 @@ impl<'a, N: Nlp> Ipm<'a, N> {
         }
     }
 
-    /// The barrier parameter before an iteration's factorization; whether
-    /// it changed. In the adaptive rule's free mode: the fixed mode's start
+    /// The barrier parameter before an iteration's factorization, from the
+    /// iterate and its optimality `error`; whether it changed. In the
+    /// adaptive rule's free mode: the fixed mode's start
     /// where the optimality error has not fallen enough. In the fixed mode,
     /// and under the monotone rule: μ decreased while the barrier problem
     /// is solved to κ_ε μ, unless the error has fallen below the fixed
     /// mode's reference, which frees the rule again.
-    fn update_barrier(&mut self, it: &Iterate, values: &Values) -> bool {
+    fn update_barrier(&mut self, it: &Iterate, values: &Values, error: f64) -> bool {
         let tolerance = self.options.tolerance;
-        let error = self.error(it, values, 0.0);
         if let Some(rule) = self.rule.as_mut().filter(|rule| rule.is_free()) {
             if rule.progressing(error) {
                 return false;
@@ -800,9 +801,9 @@ impl<'a, N: Nlp> Ipm<'a, N> {
     /// The free mode's μ for this iteration's step; whether it changed.
     /// Mehrotra's probing heuristic on the affine-scaling step (the step
     /// at μ = 0 from the factorization just made, without iterative
-    /// refinement: it only sets μ), safeguarded by the optimality error,
+    /// refinement: it only sets μ), safeguarded by the optimality `error`,
     /// never above the last μ nor below ε/10.
-    fn probe(&mut self, it: &Iterate, values: &Values) -> bool {
+    fn probe(&mut self, it: &Iterate, values: &Values, error: f64) -> bool {
         let rhs = self.rhs(it, &values.e, 0.0);
         let dp = Self::primal(&self.structure.kkt.estimate(&rhs));
         let (dzl, dzu) = self.multiplier_steps(it, &dp, 0.0);
@@ -817,7 +818,7 @@ impl<'a, N: Nlp> Ipm<'a, N> {
         let (Some(now), Some(after)) = (now, after) else {
             return false;
         };
-        let mu = barrier::probed(now, after, self.error(it, values, 0.0))
+        let mu = barrier::probed(now, after, error)
             .max(self.options.tolerance / 10.0)
             .min(self.mu);
         let changed = mu != self.mu;

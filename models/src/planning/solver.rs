@@ -342,18 +342,25 @@ fn plan<M: Model>(
         let target = options.refinement_tolerance;
         let last = rounds.len() + 1 >= options.refinement_rounds;
         let mut checked = false;
+        // The samples of the point the round ended at, where it ended early.
+        let mut early = None;
         let mut exceeded = |x: &[f64], error: f64| {
             if last || checked || error > EARLY_CHECK {
                 return false;
             }
             checked = true;
-            t.between_knots(x, options.dense_samples).worst.max() > target
+            let sampled = t.between_knots(x, options.dense_samples);
+            let over = sampled.worst.max() > target;
+            if over {
+                early = Some(sampled);
+            }
+            over
         };
         let solution = solver.solve_until(&nlp, Start { x: z, multipliers }, &ipm, &mut exceeded);
         iterations += solution.iterations;
         z = solution.x;
         multipliers = Some(solution.multipliers);
-        let sampled = t.between_knots(&z, options.dense_samples);
+        let sampled = early.unwrap_or_else(|| t.between_knots(&z, options.dense_samples));
         rounds.push(Round {
             tf_s: z[t.tf()],
             iterations: solution.iterations,
